@@ -1,0 +1,244 @@
+//! The `solve` and `gen` subcommands: the solver from a shell.
+
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use clap::{Args, ValueEnum};
+
+use crate::instances::generate::{generate, Layout};
+use crate::instances::{hehao, tsplib, ReadError};
+use crate::solver::problem::Problem;
+use crate::solver::progress::{Control, Progress, StopSignal};
+use crate::solver::{check, solve, Algorithm, Options};
+use crate::wire::{DecodeError, OptionsDto, ProblemDto, SolutionDto};
+
+#[derive(Args, Debug)]
+pub struct SolveArgs {
+    /// A problem: the JSON form, a TSPLIB `.tsp` file or a He & Hao `.txt` file.
+    pub file: PathBuf,
+    /// Agents for `.tsp` files (required) and `.txt` files (default: the file's count); all
+    /// start at node 1.
+    #[arg(long)]
+    pub agents: Option<usize>,
+    #[arg(long, value_enum)]
+    pub algorithm: Option<AlgorithmArg>,
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// M: how many nearest depots each task may migrate to.
+    #[arg(long)]
+    pub neighbors: Option<usize>,
+    /// Seconds; the best solution so far is returned when it runs out.
+    #[arg(long)]
+    pub time_limit: Option<f64>,
+    /// Write the solution here instead of standard output.
+    #[arg(long, short)]
+    pub output: Option<PathBuf>,
+    /// No progress on standard error.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum AlgorithmArg {
+    Paper,
+    Fast,
+}
+
+impl From<AlgorithmArg> for Algorithm {
+    fn from(a: AlgorithmArg) -> Algorithm {
+        match a {
+            AlgorithmArg::Paper => Algorithm::Paper,
+            AlgorithmArg::Fast => Algorithm::Fast,
+        }
+    }
+}
+
+#[derive(Args, Debug)]
+pub struct GenArgs {
+    #[arg(long, short = 'k')]
+    pub agents: usize,
+    #[arg(long, short = 'n')]
+    pub tasks: usize,
+    #[arg(long, value_enum, default_value = "uniform")]
+    pub layout: LayoutArg,
+    /// The side of the square the points are drawn in.
+    #[arg(long, default_value_t = 100.0)]
+    pub size: f64,
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    #[arg(long, short)]
+    pub output: Option<PathBuf>,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum LayoutArg {
+    Uniform,
+    Clustered,
+    Single,
+}
+
+impl From<LayoutArg> for Layout {
+    fn from(l: LayoutArg) -> Layout {
+        match l {
+            LayoutArg::Uniform => Layout::Uniform,
+            LayoutArg::Clustered => Layout::Clustered,
+            LayoutArg::Single => Layout::SingleDepot,
+        }
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    #[error("{0}")]
+    Read(#[from] ReadError),
+    #[error("{path}: {source}")]
+    Decode { path: String, source: DecodeError },
+    #[error("{0}")]
+    Usage(String),
+    #[error("writing output: {0}")]
+    Write(#[from] std::io::Error),
+    #[error("internal error: the solution failed its check: {0}")]
+    Check(String),
+}
+
+/// Reads a problem file of any supported kind, with the options a JSON file carries.
+pub fn load(path: &Path, agents: Option<usize>) -> Result<(Problem, Options), CliError> {
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
+    match ext {
+        "tsp" => {
+            let k = agents.ok_or_else(|| CliError::Usage("a .tsp file needs --agents K".into()))?;
+            Ok((tsplib::read(path)?.to_problem(k)?, Options::default()))
+        }
+        "txt" => {
+            let inst = hehao::read(path)?;
+            let k = agents.or(inst.salesmen).unwrap_or(1);
+            Ok((inst.to_problem(k)?, Options::default()))
+        }
+        _ => {
+            let text = std::fs::read(path).map_err(|source| ReadError::Io {
+                path: path.display().to_string(),
+                source,
+            })?;
+            let decode = |source| CliError::Decode {
+                path: path.display().to_string(),
+                source,
+            };
+            ProblemDto::from_json(&text)
+                .map_err(decode)?
+                .into_problem()
+                .map_err(|e| decode(DecodeError::Invalid(e)))
+        }
+    }
+}
+
+pub fn solve_command(args: SolveArgs) -> Result<(), CliError> {
+    let (problem, mut options) = load(&args.file, args.agents)?;
+    if let Some(a) = args.algorithm {
+        options.algorithm = a.into();
+    }
+    if let Some(s) = args.seed {
+        options.seed = s;
+    }
+    if let Some(m) = args.neighbors {
+        options.neighbors = m.max(1);
+    }
+    if let Some(t) = args.time_limit {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(CliError::Usage(
+                "--time-limit must be a positive number".into(),
+            ));
+        }
+        options.time_limit = Some(Duration::from_secs_f64(t));
+    }
+    let mut reporter = Reporter::new(args.quiet);
+    let solution = solve(
+        &problem,
+        &options,
+        &mut |p: &Progress| reporter.show(p),
+        &StopSignal::new(),
+    );
+    reporter.finish();
+    let problems = check::check(&problem, &solution);
+    if !problems.is_empty() {
+        return Err(CliError::Check(problems.join("; ")));
+    }
+    let dto = SolutionDto::new(&problem, &solution);
+    let json = serde_json::to_string_pretty(&dto).expect("solutions serialise");
+    match args.output {
+        Some(path) => std::fs::write(path, json + "\n")?,
+        None => {
+            let mut out = std::io::stdout().lock();
+            out.write_all(json.as_bytes())?;
+            out.write_all(b"\n")?;
+        }
+    }
+    Ok(())
+}
+
+pub fn gen_command(args: GenArgs) -> Result<(), CliError> {
+    if args.agents == 0 || args.tasks == 0 || !(args.size.is_finite() && args.size > 0.0) {
+        return Err(CliError::Usage(
+            "agents, tasks and size must be positive".into(),
+        ));
+    }
+    let problem = generate(
+        args.layout.into(),
+        args.agents,
+        args.tasks,
+        args.size,
+        args.seed,
+    );
+    let dto = ProblemDto::from_problem(&problem, None::<OptionsDto>);
+    let json = serde_json::to_string(&dto).expect("problems serialise");
+    match args.output {
+        Some(path) => std::fs::write(path, json + "\n")?,
+        None => println!("{json}"),
+    }
+    Ok(())
+}
+
+/// Progress on standard error: a bar on a terminal, plain lines otherwise, nothing if quiet.
+struct Reporter {
+    bar: Option<indicatif::ProgressBar>,
+    plain: bool,
+}
+
+impl Reporter {
+    fn new(quiet: bool) -> Reporter {
+        let terminal = std::io::stderr().is_terminal();
+        let bar = (!quiet && terminal).then(|| {
+            let bar = indicatif::ProgressBar::new_spinner();
+            bar.enable_steady_tick(Duration::from_millis(100));
+            bar
+        });
+        Reporter {
+            bar,
+            plain: !quiet && !terminal,
+        }
+    }
+
+    fn show(&mut self, p: &Progress) -> Control {
+        let line = format!(
+            "{:<9} pass {:>4}  max {:.6}  total {:.6}  moves {}  {:.2}s",
+            p.phase.as_str(),
+            p.pass,
+            p.max_cost,
+            p.total_cost,
+            p.moves_accepted,
+            p.elapsed.as_secs_f64()
+        );
+        if let Some(bar) = &self.bar {
+            bar.set_message(line);
+        } else if self.plain {
+            eprintln!("{line}");
+        }
+        Control::Continue
+    }
+
+    fn finish(&self) {
+        if let Some(bar) = &self.bar {
+            bar.finish();
+        }
+    }
+}

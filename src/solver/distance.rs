@@ -1,0 +1,221 @@
+//! Distances between nodes, behind one small trait so that new metrics (geographic, obstacle
+//! paths) slot in without touching the search.
+//!
+//! `Distance` is what a problem declares; `Metric` is what the search calls in its inner loops.
+//! The search is generic over `Metric`, so each metric's lookup is inlined there.
+
+use std::sync::Arc;
+
+use super::problem::{FieldError, FieldPath};
+
+/// How the distance between two nodes is defined.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Distance {
+    /// The straight-line distance between the nodes' plane coordinates.
+    Euclidean,
+    /// The caller's own distances (road networks, say), depots first, then tasks. May be
+    /// asymmetric: entry `[a][b]` is the cost of travelling from `a` to `b`.
+    Matrix(Arc<Matrix>),
+}
+
+/// A square table of distances, stored row-major.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Matrix {
+    size: usize,
+    cells: Vec<f64>,
+}
+
+impl Matrix {
+    /// Builds a matrix from rows; the shape is checked by `Distance::validate`, not here, so the
+    /// error can name the offending row.
+    pub fn from_rows(rows: Vec<Vec<f64>>) -> Result<Matrix, Vec<FieldError>> {
+        let size = rows.len();
+        let mut errors = Vec::new();
+        let mut cells = Vec::with_capacity(size * size);
+        let base = FieldPath::new().key("distance").key("matrix");
+        for (r, row) in rows.into_iter().enumerate() {
+            if row.len() != size {
+                errors.push(FieldError::new(
+                    base.clone().index(r),
+                    format!("row has {} entries, the matrix has {size} rows", row.len()),
+                ));
+                continue;
+            }
+            for (c, v) in row.iter().enumerate() {
+                if !(v.is_finite() && *v >= 0.0) && errors.len() < 100 {
+                    errors.push(FieldError::new(
+                        base.clone().index(r).index(c),
+                        "not a finite non-negative number",
+                    ));
+                }
+            }
+            cells.extend(row);
+        }
+        if errors.is_empty() {
+            Ok(Matrix { size, cells })
+        } else {
+            Err(errors)
+        }
+    }
+
+    pub fn size(&self) -> usize {
+        self.size
+    }
+
+    #[inline]
+    pub fn get(&self, from: usize, to: usize) -> f64 {
+        self.cells[from * self.size + to]
+    }
+
+    /// Returns true if and only if every entry equals its transpose.
+    pub fn is_symmetric(&self) -> bool {
+        (0..self.size).all(|a| (a + 1..self.size).all(|b| self.get(a, b) == self.get(b, a)))
+    }
+}
+
+impl Distance {
+    /// Checks that this definition covers exactly `nodes` nodes.
+    pub fn validate(&self, nodes: usize) -> Result<(), Vec<FieldError>> {
+        match self {
+            Distance::Euclidean => Ok(()),
+            Distance::Matrix(m) if m.size() == nodes => Ok(()),
+            Distance::Matrix(m) => Err(vec![FieldError::new(
+                FieldPath::new().key("distance").key("matrix"),
+                format!(
+                    "matrix has {} rows, but there are {nodes} nodes (agents, then tasks)",
+                    m.size()
+                ),
+            )]),
+        }
+    }
+}
+
+/// The distance lookup the search runs on. Nodes are numbered depots first, then tasks.
+pub trait Metric: Sync {
+    fn dist(&self, from: usize, to: usize) -> f64;
+
+    /// Returns true if and only if `dist(a, b) == dist(b, a)` for all nodes, which lets the
+    /// search reverse route segments at no cost.
+    fn symmetric(&self) -> bool;
+}
+
+/// Euclidean distances computed when asked: O(k + n) memory at any size.
+pub struct Euclid {
+    points: Vec<[f64; 2]>,
+}
+
+impl Euclid {
+    pub fn new(points: Vec<[f64; 2]>) -> Euclid {
+        Euclid { points }
+    }
+}
+
+/// The Euclidean length of the step from `a` to `b`, as every reported cost is summed.
+#[inline]
+pub fn euclidean(a: [f64; 2], b: [f64; 2]) -> f64 {
+    let dx = a[0] - b[0];
+    let dy = a[1] - b[1];
+    (dx * dx + dy * dy).sqrt()
+}
+
+impl Metric for Euclid {
+    #[inline]
+    fn dist(&self, from: usize, to: usize) -> f64 {
+        euclidean(self.points[from], self.points[to])
+    }
+
+    fn symmetric(&self) -> bool {
+        true
+    }
+}
+
+/// A full precomputed table: the paper's choice, right while (k + n)² stays small.
+pub struct Table {
+    size: usize,
+    cells: Vec<f64>,
+}
+
+impl Table {
+    /// Precomputes every pair of `inner`.
+    pub fn precompute(inner: &impl Metric, size: usize) -> Table {
+        let mut cells = Vec::with_capacity(size * size);
+        for a in 0..size {
+            for b in 0..size {
+                cells.push(inner.dist(a, b));
+            }
+        }
+        Table { size, cells }
+    }
+}
+
+impl Metric for Table {
+    #[inline]
+    fn dist(&self, from: usize, to: usize) -> f64 {
+        self.cells[from * self.size + to]
+    }
+
+    fn symmetric(&self) -> bool {
+        true
+    }
+}
+
+/// The caller's matrix, shared with the problem rather than copied.
+pub struct UserMatrix {
+    matrix: Arc<Matrix>,
+    symmetric: bool,
+}
+
+impl UserMatrix {
+    pub fn new(matrix: Arc<Matrix>) -> UserMatrix {
+        let symmetric = matrix.is_symmetric();
+        UserMatrix { matrix, symmetric }
+    }
+}
+
+impl Metric for UserMatrix {
+    #[inline]
+    fn dist(&self, from: usize, to: usize) -> f64 {
+        self.matrix.get(from, to)
+    }
+
+    fn symmetric(&self) -> bool {
+        self.symmetric
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn euclid_and_table_agree() {
+        let e = Euclid::new(vec![[0.0, 0.0], [3.0, 4.0], [1.0, 1.0]]);
+        let t = Table::precompute(&e, 3);
+        assert_eq!(e.dist(0, 1), 5.0);
+        for a in 0..3 {
+            for b in 0..3 {
+                assert_eq!(e.dist(a, b), t.dist(a, b));
+            }
+        }
+    }
+
+    #[test]
+    fn matrix_shape_errors_name_the_row() {
+        let err = Matrix::from_rows(vec![vec![0.0, 1.0], vec![1.0]]).unwrap_err();
+        assert_eq!(err[0].path.pointer(), "/distance/matrix/1");
+        let err = Matrix::from_rows(vec![vec![0.0, -1.0], vec![1.0, 0.0]]).unwrap_err();
+        assert_eq!(err[0].path.pointer(), "/distance/matrix/0/1");
+    }
+
+    #[test]
+    fn matrix_size_must_match_the_nodes() {
+        let m = Matrix::from_rows(vec![vec![0.0, 1.0], vec![2.0, 0.0]]).unwrap();
+        assert!(!m.is_symmetric());
+        let d = Distance::Matrix(Arc::new(m));
+        assert!(d.validate(2).is_ok());
+        assert_eq!(
+            d.validate(3).unwrap_err()[0].path.pointer(),
+            "/distance/matrix"
+        );
+    }
+}

@@ -1,0 +1,232 @@
+//! The solver: a pure, synchronous, deterministic library.
+//!
+//! `solve` takes a validated `Problem`, `Options`, an `Observer` for progress and a
+//! `StopSignal`, and returns a `Solution` that `check::check` can verify. It does no IO and
+//! knows nothing of HTTP, async runtimes, JSON or logging: the outer layers own those.
+//!
+//! The stages: candidate lists (`neighbors`), the paper's partition (`construct`), routing
+//! inside each cluster (`route`, `tour_opt`), the migration passes (`search`), a final polish.
+
+pub mod check;
+pub mod construct;
+pub mod distance;
+pub mod neighbors;
+pub mod objective;
+pub mod problem;
+pub mod progress;
+pub mod route;
+pub mod search;
+pub mod solution;
+pub mod tour_opt;
+mod watch;
+
+use std::time::Duration;
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+use distance::{Distance, Euclid, Metric, Table, UserMatrix};
+use neighbors::Candidates;
+use problem::Problem;
+use progress::{Observer, Phase, StopReason, StopSignal};
+use search::fast::Fast;
+use search::Plan;
+use solution::{Route, Solution};
+use tour_opt::{Seeds, TourOpt};
+use watch::Watch;
+
+pub use distance::Matrix;
+pub use problem::{Agent, FieldError, FieldPath, ProblemError, Task};
+pub use progress::{Control, Progress, Silent};
+
+/// Which search to run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Algorithm {
+    /// Algorithm 1 of the paper, as written: the baseline.
+    Paper,
+    /// The same search engineered to scale (the default).
+    #[default]
+    Fast,
+}
+
+impl Algorithm {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Algorithm::Paper => "paper",
+            Algorithm::Fast => "fast",
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Options {
+    pub algorithm: Algorithm,
+    /// M: how many nearest depots each task may migrate to.
+    pub neighbors: usize,
+    pub seed: u64,
+    pub time_limit: Option<Duration>,
+    pub max_passes: Option<u32>,
+}
+
+impl Default for Options {
+    fn default() -> Options {
+        Options {
+            algorithm: Algorithm::Fast,
+            neighbors: 5,
+            seed: 1,
+            time_limit: None,
+            max_passes: None,
+        }
+    }
+}
+
+/// Largest node count for which `paper` precomputes the full distance table (128 MiB);
+/// above it distances are computed when needed.
+const TABLE_MAX_NODES: usize = 4096;
+
+/// How many nearest tasks each task keeps as move partners in `fast`.
+const TASK_NEIGHBOURS: usize = 10;
+
+/// Solves `problem`. Deterministic for a given problem and options, unless the time limit or a
+/// stop request cuts the search short; the returned solution is valid in every case.
+pub fn solve(
+    problem: &Problem,
+    options: &Options,
+    observer: &mut dyn Observer,
+    stop: &StopSignal,
+) -> Solution {
+    let watch = Watch::new(options.time_limit, options.max_passes, observer, stop);
+    match problem.distance() {
+        Distance::Euclidean => {
+            let euclid = Euclid::new(problem.points());
+            if options.algorithm == Algorithm::Paper && problem.nodes() <= TABLE_MAX_NODES {
+                let table = Table::precompute(&euclid, problem.nodes());
+                run(&table, problem, options, watch, true)
+            } else {
+                run(&euclid, problem, options, watch, true)
+            }
+        }
+        Distance::Matrix(m) => {
+            let metric = UserMatrix::new(m.clone());
+            run(&metric, problem, options, watch, false)
+        }
+    }
+}
+
+fn run(
+    m: &impl Metric,
+    problem: &Problem,
+    options: &Options,
+    mut watch: Watch,
+    planar: bool,
+) -> Solution {
+    let k = problem.agents().len();
+    let n = problem.tasks().len();
+    let points = problem.points();
+    let task_neighbours = match options.algorithm {
+        Algorithm::Paper => 0,
+        Algorithm::Fast => TASK_NEIGHBOURS,
+    };
+    let cands = if planar {
+        Candidates::planar(&points, k, options.neighbors, task_neighbours)
+    } else {
+        Candidates::scan(m, k, n, options.neighbors, task_neighbours)
+    };
+    let mut tours =
+        construct::nearest_depot_partition(m, planar.then_some(&points[..]), k, n, &cands);
+    let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
+
+    let (plan, passes, stopped) = match options.algorithm {
+        Algorithm::Paper => {
+            let costs: Vec<f64> = tours
+                .par_iter_mut()
+                .enumerate()
+                .map(|(g, tour)| route::two_opt(m, g, tour))
+                .collect();
+            let mut plan = Plan::new(tours, costs, k + n);
+            watch.milestone(Phase::Construct, 0, &plan.loads);
+            let (passes, stopped) =
+                search::paper::run(m, &cands, &mut plan, k, &mut rng, &mut watch);
+            if stopped.is_none() {
+                for g in 0..k {
+                    let c = route::two_opt(m, g, &mut plan.tours[g]);
+                    plan.loads.set(g, c);
+                }
+            }
+            (plan, passes, stopped)
+        }
+        Algorithm::Fast => {
+            let costs = optimize_all(m, &cands, &mut tours, k + n);
+            let mut plan = Plan::new(tours, costs, k + n);
+            watch.milestone(Phase::Construct, 0, &plan.loads);
+            let mut fast = Fast::new(m, &cands, k, k + n);
+            let (passes, stopped) = fast.run(&mut plan, &mut rng, &mut watch);
+            if stopped.is_none() {
+                let costs = optimize_all(m, &cands, &mut plan.tours, k + n);
+                plan = Plan::new(plan.tours, costs, k + n);
+            }
+            (plan, passes, stopped)
+        }
+    };
+    let lower_bound = planar.then(|| {
+        (0..n)
+            .map(|t| 2.0 * m.dist(cands.depots(t)[0] as usize, k + t))
+            .fold(0.0, f64::max)
+    });
+    finish(m, plan, passes, stopped, watch, lower_bound)
+}
+
+/// Re-optimises every tour from scratch, in parallel; the result does not depend on the
+/// thread count, since each tour is optimised on its own.
+fn optimize_all(
+    m: &impl Metric,
+    cands: &Candidates,
+    tours: &mut [Vec<u32>],
+    nodes: usize,
+) -> Vec<f64> {
+    tours
+        .par_iter_mut()
+        .enumerate()
+        .map_init(
+            || TourOpt::new(nodes),
+            |opt, (g, tour)| opt.optimize(m, cands, g, tour, Seeds::All),
+        )
+        .collect()
+}
+
+/// Builds the solution with every cost recomputed from the final tours, in visiting order.
+fn finish(
+    m: &impl Metric,
+    plan: Plan,
+    passes: u32,
+    stopped: Option<StopReason>,
+    mut watch: Watch,
+    lower_bound: Option<f64>,
+) -> Solution {
+    let k = plan.tours.len();
+    let routes: Vec<Route> = plan
+        .tours
+        .iter()
+        .enumerate()
+        .map(|(g, tour)| Route {
+            agent: g,
+            tasks: tour.iter().map(|&t| t as usize - k).collect(),
+            cost: route::tour_cost(m, g, tour),
+        })
+        .collect();
+    let loads = objective::Loads::new(routes.iter().map(|r| r.cost).collect());
+    watch.milestone(Phase::Polish, passes, &loads);
+    let stop_reason = stopped.unwrap_or(StopReason::Converged);
+    Solution {
+        max_cost: routes.iter().map(|r| r.cost).fold(0.0, f64::max),
+        total_cost: routes.iter().map(|r| r.cost).sum(),
+        routes,
+        passes,
+        moves_accepted: watch.moves,
+        elapsed: watch.elapsed(),
+        stop_reason,
+        lower_bound,
+        convergence: watch.into_curve(),
+    }
+}
