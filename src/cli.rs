@@ -37,6 +37,9 @@ pub struct SolveArgs {
     /// No progress on standard error.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Print the process's peak resident memory (`peak_rss_kib N`) on standard error at the end.
+    #[arg(long, hide = true)]
+    pub peak_memory: bool,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -162,6 +165,12 @@ pub fn solve_command(args: SolveArgs) -> Result<(), CliError> {
     let problems = check::check(&problem, &solution);
     if !problems.is_empty() {
         return Err(CliError::Check(problems.join("; ")));
+    }
+    if args.peak_memory {
+        let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+        if let Some(kib) = status.lines().find_map(|l| l.strip_prefix("VmHWM:")) {
+            eprintln!("peak_rss_kib {}", kib.trim().trim_end_matches(" kB"));
+        }
     }
     let dto = SolutionDto::new(&problem, &solution);
     let json = serde_json::to_string_pretty(&dto).expect("solutions serialise");

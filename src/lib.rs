@@ -5,6 +5,7 @@
 //! JSON forms shared by the API and the CLI; `instances` reads benchmark files and generates
 //! problems.
 
+pub mod bench;
 pub mod cli;
 pub mod instances;
 pub mod solver;

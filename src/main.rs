@@ -2,6 +2,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+use mtsp::bench::{bench_command, BenchArgs};
 use mtsp::cli::{gen_command, solve_command, GenArgs, SolveArgs};
 
 /// Min-max multi-depot multiple TSP: solve, generate and benchmark problems.
@@ -18,6 +19,8 @@ enum Command {
     Solve(SolveArgs),
     /// Write a seeded random problem in the JSON form.
     Gen(GenArgs),
+    /// Rerun a benchmark table of BENCHMARKS.md.
+    Bench(BenchArgs),
 }
 
 fn main() -> ExitCode {
@@ -25,6 +28,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Solve(args) => solve_command(args),
         Command::Gen(args) => gen_command(args),
+        Command::Bench(args) => bench_command(args).map_err(mtsp::cli::CliError::Usage),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -9,7 +9,8 @@ pub fn read(path: &Path) -> Result<Instance, ReadError> {
     parse(&read_text(path)?)
 }
 
-/// Parses an instance. The header's N is not trusted (mtsp51's says 50 and lists 51 nodes).
+/// Parses an instance. The header's N is not trusted (mtsp51's says 50 and lists 51 nodes), and
+/// some headers leave it out (`name TYPE M`): M is always the last field.
 pub fn parse(text: &str) -> Result<Instance, ReadError> {
     let mut lines = text.lines().enumerate();
     let (_, header) = lines.next().ok_or(ReadError::Parse {
@@ -17,7 +18,7 @@ pub fn parse(text: &str) -> Result<Instance, ReadError> {
         message: "empty file".into(),
     })?;
     let fields: Vec<&str> = header.split_whitespace().collect();
-    if fields.len() != 4 {
+    if !(3..=4).contains(&fields.len()) {
         return Err(ReadError::Parse {
             line: 1,
             message: format!("expected `name TYPE N M`, found {header:?}"),
@@ -33,12 +34,16 @@ pub fn parse(text: &str) -> Result<Instance, ReadError> {
             })
         }
     };
-    let salesmen = fields[3].parse().map_err(|_| ReadError::Parse {
+    let last = fields[fields.len() - 1];
+    let salesmen = last.parse().map_err(|_| ReadError::Parse {
         line: 1,
-        message: format!("salesmen {:?} is not a number", fields[3]),
+        message: format!("salesmen {last:?} is not a number"),
     })?;
     let mut points = Vec::new();
     for (i, line) in lines {
+        if line.trim() == "EOF" {
+            break;
+        }
         if let Some(p) = parse_coords(i + 1, line)? {
             points.push(p);
         }

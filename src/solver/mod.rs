@@ -10,6 +10,7 @@
 pub mod check;
 pub mod construct;
 pub mod distance;
+pub mod improve;
 pub mod neighbors;
 pub mod objective;
 pub mod problem;
@@ -65,8 +66,15 @@ pub struct Options {
     /// M: how many nearest depots each task may migrate to.
     pub neighbors: usize,
     pub seed: u64,
+    /// With `fast`, the improvement phase runs until this limit (or a stall); without a limit
+    /// or an iteration budget it does not run.
     pub time_limit: Option<Duration>,
     pub max_passes: Option<u32>,
+    /// An iteration budget for the improvement phase: with it and no time limit, the result is
+    /// deterministic for a given seed and thread count.
+    pub iterations: Option<u64>,
+    /// Improvement workers; default: the cores rayon sees.
+    pub threads: Option<usize>,
 }
 
 impl Default for Options {
@@ -77,6 +85,8 @@ impl Default for Options {
             seed: 1,
             time_limit: None,
             max_passes: None,
+            iterations: None,
+            threads: None,
         }
     }
 }
@@ -161,8 +171,20 @@ fn run(
             let mut plan = Plan::new(tours, costs, k + n);
             watch.milestone(Phase::Construct, 0, &plan.loads);
             let mut fast = Fast::new(m, &cands, k, k + n);
-            let (passes, stopped) = fast.run(&mut plan, &mut rng, &mut watch);
-            if stopped.is_none() {
+            let (passes, mut stopped) = fast.run(&mut plan, &mut rng, &mut watch);
+            if stopped.is_none() && (options.time_limit.is_some() || options.iterations.is_some()) {
+                let budget = improve::Budget {
+                    stop: watch.stop_signal(),
+                    deadline: watch.deadline(),
+                    iterations: options.iterations,
+                    threads: options.threads.unwrap_or_else(rayon::current_num_threads),
+                    seed: options.seed,
+                };
+                let (better, reason) = improve::improve(m, &cands, k, plan, &budget, &mut watch);
+                plan = better;
+                stopped = reason;
+            }
+            if !matches!(stopped, Some(StopReason::Cancelled)) {
                 let costs = optimize_all(m, &cands, &mut plan.tours, k + n);
                 plan = Plan::new(plan.tours, costs, k + n);
             }

@@ -15,13 +15,14 @@ pub struct Objective {
 impl Objective {
     /// Returns true if and only if `self` is strictly better than `other`:
     /// `(self.max, self.total) < (other.max, other.total)` lexicographically, each by more than
-    /// rounding noise.
+    /// rounding noise. A max that is higher at all never wins, so an accepted improvement never
+    /// raises the max, not even by a rounding error.
     pub fn better_than(&self, other: &Objective) -> bool {
         let slack_max = TOLERANCE * other.max.abs().max(f64::MIN_POSITIVE);
         if self.max < other.max - slack_max {
             return true;
         }
-        if self.max > other.max + slack_max {
+        if self.max > other.max {
             return false;
         }
         let slack_total = TOLERANCE * other.total.abs().max(f64::MIN_POSITIVE);
@@ -155,6 +156,8 @@ mod tests {
     fn equal_objectives_and_rounding_noise_are_not_improvements() {
         assert!(!obj(10.0, 50.0).better_than(&obj(10.0, 50.0)));
         assert!(!obj(10.0 - 1e-14, 50.0).better_than(&obj(10.0, 50.0)));
+        assert!(!obj(10.0 + 1e-14, 40.0).better_than(&obj(10.0, 50.0)));
+        assert!(obj(10.0 - 1e-14, 40.0).better_than(&obj(10.0, 50.0)));
         assert!(!obj(10.0, 50.0 - 1e-13).better_than(&obj(10.0, 50.0)));
     }
 

@@ -49,10 +49,12 @@ impl<'a> Watch<'a> {
         self.start.elapsed()
     }
 
-    /// The time left before the deadline, if there is one.
-    pub fn remaining(&self) -> Option<Duration> {
+    pub fn stop_signal(&self) -> &'a StopSignal {
+        self.stop
+    }
+
+    pub fn deadline(&self) -> Option<Instant> {
         self.deadline
-            .map(|d| d.saturating_duration_since(Instant::now()))
     }
 
     /// Why the solve must stop now, if it must: a stop request or the deadline.

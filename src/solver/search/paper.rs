@@ -36,13 +36,13 @@ pub fn run(
         }
         order.shuffle(rng);
         let mut moved = 0u64;
-        for (i, &t) in order.iter().enumerate() {
-            if i % 16 == 0 {
+        for &t in order.iter() {
+            for &g in cands.depots(t as usize - agents) {
+                // Each candidate costs two full 2-opt runs: look at the clock before every one.
                 if let Some(reason) = watch.tick(Phase::Search, pass, &plan.loads) {
+                    watch.moves += moved;
                     return (pass, Some(reason));
                 }
-            }
-            for &g in cands.depots(t as usize - agents) {
                 let (g, cur) = (g as usize, plan.route_of[t as usize] as usize);
                 if g == cur {
                     continue;

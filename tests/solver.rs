@@ -1,0 +1,338 @@
+//! Solver behaviour on whole problems: validity, determinism, stopping, the lexicographic rule,
+//! the improvement phase, the readers, and the solver's independence from the service stack.
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use proptest::prelude::*;
+
+use mtsp::instances::generate::{generate, Layout};
+use mtsp::instances::{hehao, tsplib};
+use mtsp::solver::check::check;
+use mtsp::solver::distance::Distance;
+use mtsp::solver::problem::Problem;
+use mtsp::solver::progress::{Control, Progress, StopReason, StopSignal};
+use mtsp::solver::{solve, Agent, Algorithm, Matrix, Options, Silent, Task};
+
+fn options(algorithm: Algorithm, seed: u64) -> Options {
+    Options {
+        algorithm,
+        seed,
+        ..Options::default()
+    }
+}
+
+fn run(problem: &Problem, options: &Options) -> mtsp::solver::solution::Solution {
+    solve(problem, options, &mut Silent, &StopSignal::new())
+}
+
+fn small_problem() -> impl Strategy<Value = (usize, usize, u64, u8)> {
+    (1usize..8, 1usize..40, 0u64..1000, 0u8..3)
+}
+
+fn layout(code: u8) -> Layout {
+    [Layout::Uniform, Layout::Clustered, Layout::SingleDepot][code as usize]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    #[test]
+    fn solutions_are_valid_and_the_checker_agrees_with_the_costs((k, n, seed, l) in small_problem()) {
+        let problem = generate(layout(l), k, n, 100.0, seed);
+        for algorithm in [Algorithm::Paper, Algorithm::Fast] {
+            let s = run(&problem, &options(algorithm, seed));
+            let errors = check(&problem, &s);
+            prop_assert!(errors.is_empty(), "{:?}: {:?}", algorithm, errors);
+            prop_assert_eq!(s.routes.len(), k);
+            prop_assert_eq!(s.stop_reason, StopReason::Converged);
+        }
+    }
+
+    #[test]
+    fn the_same_seed_gives_the_same_solution((k, n, seed, l) in small_problem()) {
+        let problem = generate(layout(l), k, n, 100.0, seed);
+        for algorithm in [Algorithm::Paper, Algorithm::Fast] {
+            let a = run(&problem, &options(algorithm, seed));
+            let b = run(&problem, &options(algorithm, seed));
+            prop_assert_eq!(&a.routes, &b.routes);
+        }
+        let budget = Options { iterations: Some(2000), threads: Some(2), ..options(Algorithm::Fast, seed) };
+        let a = run(&problem, &budget);
+        let b = run(&problem, &budget);
+        prop_assert_eq!(&a.routes, &b.routes);
+    }
+
+    #[test]
+    fn the_improvement_phase_never_returns_worse_than_its_start((k, n, seed, l) in small_problem()) {
+        let problem = generate(layout(l), k, n, 100.0, seed);
+        let plain = run(&problem, &options(Algorithm::Fast, seed));
+        let improved = run(&problem, &Options { iterations: Some(3000), ..options(Algorithm::Fast, seed) });
+        prop_assert!(check(&problem, &improved).is_empty());
+        prop_assert!(improved.max_cost <= plain.max_cost * (1.0 + 1e-9),
+            "improved {} plain {}", improved.max_cost, plain.max_cost);
+    }
+}
+
+#[test]
+fn asymmetric_matrix_problems_solve_validly() {
+    let k = 3;
+    let n = 25;
+    let nodes = k + n;
+    let rows: Vec<Vec<f64>> = (0..nodes)
+        .map(|a| {
+            (0..nodes)
+                .map(|b| {
+                    if a == b {
+                        0.0
+                    } else {
+                        1.0 + ((a * 31 + b * 17) % 23) as f64
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    let agents = (0..k)
+        .map(|i| Agent {
+            id: format!("a{i}"),
+            depot: [0.0, 0.0],
+        })
+        .collect();
+    let tasks = (0..n)
+        .map(|i| Task {
+            id: format!("t{i}"),
+            location: [i as f64, (i * 7 % 5) as f64],
+        })
+        .collect();
+    let matrix = Distance::Matrix(std::sync::Arc::new(Matrix::from_rows(rows).unwrap()));
+    let problem = Problem::new(agents, tasks, matrix).unwrap();
+    for algorithm in [Algorithm::Paper, Algorithm::Fast] {
+        let s = run(
+            &problem,
+            &Options {
+                iterations: Some(500),
+                ..options(algorithm, 3)
+            },
+        );
+        assert!(check(&problem, &s).is_empty(), "{:?}", check(&problem, &s));
+    }
+}
+
+#[test]
+fn fewer_tasks_than_agents_leaves_the_rest_idle() {
+    let problem = generate(Layout::Uniform, 10, 3, 100.0, 5);
+    let s = run(&problem, &options(Algorithm::Fast, 1));
+    assert!(check(&problem, &s).is_empty());
+    assert!(s.routes.iter().filter(|r| r.tasks.is_empty()).count() >= 7);
+    assert!(s
+        .routes
+        .iter()
+        .filter(|r| r.tasks.is_empty())
+        .all(|r| r.cost == 0.0));
+}
+
+#[test]
+fn a_stop_requested_mid_run_returns_a_valid_best_so_far_quickly() {
+    let problem = generate(Layout::Uniform, 200, 20_000, 100.0, 1);
+    for algorithm in [Algorithm::Paper, Algorithm::Fast] {
+        let stop = StopSignal::new();
+        let trigger = stop.clone();
+        let mut requested: Option<Instant> = None;
+        let mut observer = |p: &Progress| {
+            let searching = p.phase == mtsp::solver::progress::Phase::Search;
+            if searching && p.elapsed > Duration::from_millis(300) && requested.is_none() {
+                requested = Some(Instant::now());
+                trigger.stop();
+            }
+            Control::Continue
+        };
+        let opts = Options {
+            time_limit: Some(Duration::from_secs(120)),
+            ..options(algorithm, 1)
+        };
+        let s = solve(&problem, &opts, &mut observer, &stop);
+        let waited = requested
+            .expect("the solve reported from inside a pass")
+            .elapsed();
+        assert_eq!(s.stop_reason, StopReason::Cancelled, "{algorithm:?}");
+        assert!(check(&problem, &s).is_empty());
+        // The cut-off (100 ms) plus building the solution; generous for a loaded machine.
+        assert!(
+            waited < Duration::from_millis(1500),
+            "{algorithm:?} took {waited:?}"
+        );
+    }
+}
+
+#[test]
+fn a_stop_during_the_improvement_phase_ends_it_promptly_with_a_valid_solution() {
+    let problem = generate(Layout::Uniform, 20, 400, 100.0, 2);
+    let stop = StopSignal::new();
+    let trigger = stop.clone();
+    let mut requested: Option<Instant> = None;
+    let mut observer = |p: &Progress| {
+        if p.phase == mtsp::solver::progress::Phase::Improve && p.pass >= 3 && requested.is_none() {
+            requested = Some(Instant::now());
+            trigger.stop();
+        }
+        Control::Continue
+    };
+    let opts = Options {
+        time_limit: Some(Duration::from_secs(60)),
+        ..options(Algorithm::Fast, 1)
+    };
+    let s = solve(&problem, &opts, &mut observer, &stop);
+    let waited = requested.expect("the improvement phase reported").elapsed();
+    assert_eq!(s.stop_reason, StopReason::Cancelled);
+    assert!(check(&problem, &s).is_empty());
+    assert!(waited < Duration::from_millis(500), "took {waited:?}");
+}
+
+#[test]
+fn progress_is_reported_and_the_best_max_never_rises_in_the_improvement_phase() {
+    let problem = generate(Layout::Clustered, 8, 300, 100.0, 4);
+    let mut seen: Vec<Progress> = Vec::new();
+    let mut observer = |p: &Progress| {
+        seen.push(*p);
+        Control::Continue
+    };
+    let opts = Options {
+        iterations: Some(20_000),
+        ..options(Algorithm::Fast, 1)
+    };
+    let s = solve(&problem, &opts, &mut observer, &StopSignal::new());
+    let improve: Vec<f64> = seen
+        .iter()
+        .filter(|p| p.phase == mtsp::solver::progress::Phase::Improve)
+        .map(|p| p.max_cost)
+        .collect();
+    assert!(!improve.is_empty());
+    assert!(improve.windows(2).all(|w| w[1] <= w[0]), "{improve:?}");
+    assert!(s.max_cost <= improve[0] + 1e-9);
+    assert!(!s.convergence.is_empty());
+}
+
+/// The shared instances, when this checkout sits beside them.
+fn instances() -> Option<PathBuf> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/instances");
+    if dir.is_dir() {
+        Some(dir)
+    } else {
+        eprintln!("skipping: {} is absent", dir.display());
+        None
+    }
+}
+
+#[test]
+fn the_readers_parse_every_shared_instance() {
+    let Some(dir) = instances() else { return };
+    let mut read = 0;
+    for entry in std::fs::read_dir(dir.join("tsplib")).unwrap() {
+        let path = entry.unwrap().path();
+        let inst = tsplib::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        assert!(inst.points.len() >= 50, "{}", path.display());
+        if inst.points.len() <= 1000 {
+            inst.to_problem(3).unwrap();
+        }
+        read += 1;
+    }
+    for entry in std::fs::read_dir(dir.join("mils_hehao/instances")).unwrap() {
+        let path = entry.unwrap().path();
+        let inst = hehao::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        assert!(inst.salesmen.unwrap() >= 2);
+        read += 1;
+    }
+    for entry in std::fs::read_dir(dir.join("mils_hehao/certificates")).unwrap() {
+        let path = entry.unwrap().path();
+        hehao::read_certificate(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        read += 1;
+    }
+    assert!(read > 100);
+}
+
+#[test]
+fn a_mils_certificate_recomputes_to_the_value_it_prints() {
+    let Some(dir) = instances() else { return };
+    for name in ["mtsp100_3_0", "kroa200_5_18", "lin318_10_1"] {
+        let cert =
+            hehao::read_certificate(&dir.join(format!("mils_hehao/certificates/{name}.txt")))
+                .unwrap();
+        let base = name.rsplit_once('_').unwrap().0;
+        let inst = hehao::read(&dir.join(format!("mils_hehao/instances/{base}.txt"))).unwrap();
+        let problem = inst.to_problem(cert.routes.len()).unwrap();
+        // Node index i (1-based id i + 1) is task i - 1.
+        let routes = cert
+            .routes
+            .iter()
+            .enumerate()
+            .map(|(a, r)| {
+                let tasks: Vec<usize> = r.iter().map(|&i| i - 1).collect();
+                mtsp::solver::solution::Route {
+                    agent: a,
+                    tasks,
+                    cost: 0.0,
+                }
+            })
+            .collect::<Vec<_>>();
+        let pts = problem.points();
+        let k = problem.agents().len();
+        let mut max = 0.0f64;
+        let mut filled = Vec::new();
+        for r in routes {
+            let mut cost = 0.0;
+            let mut at = pts[r.agent];
+            for &t in &r.tasks {
+                let p = pts[k + t];
+                cost += (at[0] - p[0]).hypot(at[1] - p[1]);
+                at = p;
+            }
+            cost += (at[0] - pts[r.agent][0]).hypot(at[1] - pts[r.agent][1]);
+            max = max.max(cost);
+            filled.push(mtsp::solver::solution::Route { cost, ..r });
+        }
+        assert!(
+            (max - cert.objective).abs() < 0.01,
+            "{name}: {max} vs {}",
+            cert.objective
+        );
+        let total = filled.iter().map(|r| r.cost).sum();
+        let s = mtsp::solver::solution::Solution {
+            routes: filled,
+            max_cost: max,
+            total_cost: total,
+            passes: 0,
+            moves_accepted: 0,
+            elapsed: Duration::ZERO,
+            stop_reason: StopReason::Converged,
+            convergence: vec![],
+            lower_bound: None,
+        };
+        assert!(
+            check(&problem, &s).is_empty(),
+            "{name}: {:?}",
+            check(&problem, &s)
+        );
+    }
+}
+
+#[test]
+fn the_solver_knows_nothing_of_the_service_stack() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("src/solver");
+    let mut stack = vec![root];
+    let mut files = 0;
+    while let Some(dir) = stack.pop() {
+        for entry in std::fs::read_dir(dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                stack.push(path);
+                continue;
+            }
+            let text = std::fs::read_to_string(&path).unwrap();
+            for word in ["axum", "tokio", "serde", "tracing"] {
+                assert!(!text.contains(word), "{} mentions {word}", path.display());
+            }
+            files += 1;
+        }
+    }
+    assert!(files >= 10);
+}
