@@ -39,7 +39,7 @@ const TARGET_GAP: f64 = 0.01;
 const TOTAL_WEIGHT: f64 = 0.01;
 
 /// Start and end temperatures, as fractions of the starting makespan.
-const TEMPERATURE_START: f64 = 0.03;
+const TEMPERATURE_START: f64 = 0.1;
 const TEMPERATURE_END: f64 = 0.0001;
 
 /// With no new best in this many epochs (and half of those run so far), the phase ends.
