@@ -67,6 +67,8 @@ pub(super) struct Worker<'a, M: Metric> {
     /// Nodes next to which tours changed, where re-optimisation starts looking.
     dirty: Vec<u32>,
     targets: Vec<u32>,
+    /// Routes with no task, which candidate lists alone might never offer a task again.
+    empty: std::collections::BTreeSet<u32>,
     rng: ChaCha8Rng,
     target: f64,
     score: f64,
@@ -95,6 +97,7 @@ impl<'a, M: Metric> Worker<'a, M> {
             removed: Vec::new(),
             dirty: Vec::new(),
             targets: Vec::new(),
+            empty: Default::default(),
             rng: ChaCha8Rng::seed_from_u64(seed),
             target: 0.0,
             score: 0.0,
@@ -103,6 +106,7 @@ impl<'a, M: Metric> Worker<'a, M> {
             iterations: 0,
             accepted: 0,
         };
+        w.empty = empty_routes(&w.plan);
         w.retarget();
         w
     }
@@ -111,12 +115,22 @@ impl<'a, M: Metric> Worker<'a, M> {
     fn reset(&mut self, tours: &[Vec<u32>], costs: &[f64]) {
         let nodes = self.plan.route_of.len();
         self.plan = Plan::new(tours.to_vec(), costs.to_vec(), nodes);
+        self.empty = empty_routes(&self.plan);
         let objective = self.plan.loads.objective();
         if objective.better_than(&self.best_objective) {
             self.best = (tours.to_vec(), costs.to_vec());
             self.best_objective = objective;
         }
         self.retarget();
+    }
+
+    /// Records whether route `r` is empty after a change.
+    pub(super) fn note_emptiness(&mut self, r: usize) {
+        if self.plan.tours[r].is_empty() {
+            self.empty.insert(r as u32);
+        } else {
+            self.empty.remove(&(r as u32));
+        }
     }
 
     fn retarget(&mut self) {
@@ -197,9 +211,16 @@ impl<'a, M: Metric> Worker<'a, M> {
             self.undo();
             for r in routes {
                 self.plan.reindex(r);
+                self.note_emptiness(r);
             }
         }
     }
+}
+
+fn empty_routes(plan: &Plan) -> std::collections::BTreeSet<u32> {
+    (0..plan.tours.len() as u32)
+        .filter(|&r| plan.tours[r as usize].is_empty())
+        .collect()
 }
 
 /// Runs the improvement phase on `plan` and returns the best plan found, with why it stopped

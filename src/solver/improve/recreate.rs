@@ -17,6 +17,9 @@ const EXCESS_WEIGHT: f64 = 10.0;
 /// Tours longer than this are priced only next to the task's nearest tasks.
 const FULL_SCAN_MAX: usize = 48;
 
+/// How many empty routes an insertion looks at (the nearest depot among them wins).
+const EMPTY_LOOKED_AT: usize = 16;
+
 impl<M: Metric> Worker<'_, M> {
     /// Inserts every task of `self.removed` back, in a random, far-first or near-first order.
     pub(super) fn recreate(&mut self, rng: &mut ChaCha8Rng, target: f64) {
@@ -50,6 +53,19 @@ impl<M: Metric> Worker<'_, M> {
                 self.targets.push(g);
             }
         }
+        // An idle agent is always a candidate, or a route emptied by a ruin (say, one of many
+        // agents sharing a depot) might never be offered a task again.
+        let idle = self
+            .empty
+            .iter()
+            .take(EMPTY_LOOKED_AT)
+            .copied()
+            .min_by(|&a, &b| self.m.dist(a as usize, t).total_cmp(&self.m.dist(b as usize, t)));
+        if let Some(g) = idle {
+            if !self.targets.contains(&g) {
+                self.targets.push(g);
+            }
+        }
         let mut best: Option<(f64, usize, usize, f64)> = None;
         for i in 0..self.targets.len() {
             let g = self.targets[i] as usize;
@@ -72,6 +88,7 @@ impl<M: Metric> Worker<'_, M> {
         self.plan.tours[g].insert(q, t as u32);
         self.plan.loads.set(g, length);
         self.plan.reindex(g);
+        self.note_emptiness(g);
         self.dirty.push(t as u32);
     }
 

@@ -82,6 +82,7 @@ impl<M: Metric> Worker<'_, M> {
             let cost = crate::solver::route::tour_cost(self.m, r, &self.plan.tours[r]);
             self.plan.loads.set(r, cost);
             self.plan.reindex(r);
+            self.note_emptiness(r);
             done += 1;
         }
     }

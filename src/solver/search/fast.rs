@@ -225,3 +225,47 @@ impl<'a, M: Metric> Fast<'a, M> {
         best
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::solver::distance::Euclid;
+    use crate::solver::route::tour_cost;
+    use proptest::prelude::*;
+
+    proptest! {
+        #[test]
+        fn the_relocate_price_equals_the_recomputed_cost_difference(
+            pts in prop::collection::vec((0.0..100.0f64, 0.0..100.0f64).prop_map(|(x, y)| [x, y]), 8..90),
+            pick in 0usize..1000,
+        ) {
+            // Two agents; tasks alternate between them in index order.
+            let k = 2;
+            let nodes = pts.len();
+            let m = Euclid::new(pts.clone());
+            let cands = Candidates::planar(&pts, k, 2, 6);
+            let tours: Vec<Vec<u32>> = (0..k)
+                .map(|g| (k..nodes).filter(|t| t % k == g).map(|t| t as u32).collect())
+                .collect();
+            let costs = tours.iter().enumerate().map(|(g, t)| tour_cost(&m, g, t)).collect();
+            let plan = Plan::new(tours, costs, nodes);
+            let fast = Fast::new(&m, &cands, k, nodes);
+            let t = k + pick % (nodes - k);
+            let r = plan.route_of[t] as usize;
+            let g = 1 - r;
+            let (q, added) = fast.cheapest_insertion(&plan, g, t);
+            let mut into = plan.tours[g].clone();
+            into.insert(q, t as u32);
+            let recomputed = tour_cost(&m, g, &into) - plan.loads.cost(g);
+            prop_assert!((recomputed - added).abs() < 1e-9, "{recomputed} vs {added}");
+            // No position is cheaper than the one chosen, for short tours scanned in full.
+            if plan.tours[g].len() <= FULL_SCAN_MAX {
+                for q2 in 0..=plan.tours[g].len() {
+                    let mut other = plan.tours[g].clone();
+                    other.insert(q2, t as u32);
+                    prop_assert!(tour_cost(&m, g, &other) >= tour_cost(&m, g, &into) - 1e-9);
+                }
+            }
+        }
+    }
+}
