@@ -60,7 +60,11 @@ impl<M: Metric> Worker<'_, M> {
             .iter()
             .take(EMPTY_LOOKED_AT)
             .copied()
-            .min_by(|&a, &b| self.m.dist(a as usize, t).total_cmp(&self.m.dist(b as usize, t)));
+            .min_by(|&a, &b| {
+                self.m
+                    .dist(a as usize, t)
+                    .total_cmp(&self.m.dist(b as usize, t))
+            });
         if let Some(g) = idle {
             if !self.targets.contains(&g) {
                 self.targets.push(g);

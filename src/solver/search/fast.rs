@@ -23,7 +23,7 @@ use crate::solver::watch::Watch;
 
 /// A failed estimate within this fraction of the touched routes' length is still re-optimised
 /// and re-judged, since re-optimisation can only shorten it.
-const TRIAL_SLACK: f64 = 0.10;
+const TRIAL_SLACK: f64 = 0.02;
 
 /// Tours longer than this price insertions only next to the task's nearest tasks.
 const FULL_SCAN_MAX: usize = 48;
