@@ -69,6 +69,9 @@ pub struct Options {
     /// With `fast`, the improvement phase runs until this limit (or a stall); without a limit
     /// or an iteration budget it does not run.
     pub time_limit: Option<Duration>,
+    /// A cut-off imposed by the host (a server's cap) rather than a budget granted by the
+    /// caller: the search stops there, but the improvement phase does not start because of it.
+    pub stop_after: Option<Duration>,
     pub max_passes: Option<u32>,
     /// An iteration budget for the improvement phase: with it and no time limit, the result is
     /// deterministic for a given seed and thread count.
@@ -84,6 +87,7 @@ impl Default for Options {
             neighbors: 5,
             seed: 1,
             time_limit: None,
+            stop_after: None,
             max_passes: None,
             iterations: None,
             threads: None,
@@ -106,7 +110,11 @@ pub fn solve(
     observer: &mut dyn Observer,
     stop: &StopSignal,
 ) -> Solution {
-    let watch = Watch::new(options.time_limit, options.max_passes, observer, stop);
+    let cut_off = match (options.time_limit, options.stop_after) {
+        (Some(a), Some(b)) => Some(a.min(b)),
+        (a, b) => a.or(b),
+    };
+    let watch = Watch::new(cut_off, options.max_passes, observer, stop);
     match problem.distance() {
         Distance::Euclidean => {
             let euclid = Euclid::new(problem.points());

@@ -36,9 +36,11 @@ pub struct Fast<'a, M: Metric> {
     pub cands: &'a Candidates,
     pub agents: usize,
     pub opt: TourOpt,
-    trial_from: Vec<u32>,
-    trial_to: Vec<u32>,
+    pub(super) trial_from: Vec<u32>,
+    pub(super) trial_to: Vec<u32>,
     targets: Vec<u32>,
+    pub(super) pre_a: Vec<f64>,
+    pub(super) pre_b: Vec<f64>,
 }
 
 impl<'a, M: Metric> Fast<'a, M> {
@@ -51,6 +53,8 @@ impl<'a, M: Metric> Fast<'a, M> {
             trial_from: Vec::new(),
             trial_to: Vec::new(),
             targets: Vec::new(),
+            pre_a: Vec::new(),
+            pre_b: Vec::new(),
         }
     }
 
@@ -79,7 +83,7 @@ impl<'a, M: Metric> Fast<'a, M> {
                         return (pass, Some(reason));
                     }
                 }
-                if self.migrate(plan, t as usize) {
+                if self.migrate(plan, t as usize) || self.exchange(plan, t as usize) {
                     moved += 1;
                 }
             }

@@ -4,6 +4,7 @@
 //! candidate lists. Both work on a `Plan` whose stored route costs are always the exact lengths
 //! of the stored tours.
 
+pub mod exchange;
 pub mod fast;
 pub mod paper;
 

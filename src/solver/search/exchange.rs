@@ -1,0 +1,209 @@
+//! Inter-route exchanges for the `fast` passes, tried when relocating a task gains nothing:
+//! swapping two tasks of different routes, and 2-opt* (exchanging the tails of two routes, each
+//! tail then returning to its new agent's depot). Both are priced exactly from prefix lengths;
+//! both draw partners from the task's nearest tasks.
+
+use super::fast::Fast;
+use super::Plan;
+use crate::solver::distance::Metric;
+use crate::solver::objective::Objective;
+use crate::solver::tour_opt::Seeds;
+
+/// How many of a task's nearest tasks (in other routes) are tried as exchange partners.
+const PARTNERS: usize = 6;
+
+/// Path lengths from the depot: `pre[i]` is the length of depot → `tour[0]` … `tour[i - 1]`.
+pub fn prefixes(m: &impl Metric, depot: usize, tour: &[u32], pre: &mut Vec<f64>) {
+    pre.clear();
+    pre.push(0.0);
+    let mut at = depot;
+    let mut acc = 0.0;
+    for &t in tour {
+        acc += m.dist(at, t as usize);
+        pre.push(acc);
+        at = t as usize;
+    }
+}
+
+/// The length of `head[..a]` followed by `tail[b..]`, as a closed route from `depot`, given
+/// the prefix lengths of `head` (from `depot`) and of `tail` (from its own depot).
+pub fn spliced_cost(
+    m: &impl Metric,
+    depot: usize,
+    head: &[u32],
+    head_pre: &[f64],
+    a: usize,
+    tail: &[u32],
+    tail_pre: &[f64],
+    b: usize,
+) -> f64 {
+    let tail_len = tail.len() - b;
+    if a == 0 && tail_len == 0 {
+        return 0.0;
+    }
+    let head_end = if a == 0 { depot } else { head[a - 1] as usize };
+    if tail_len == 0 {
+        return head_pre[a] + m.dist(head_end, depot);
+    }
+    let inner = tail_pre[tail.len()] - tail_pre[b + 1];
+    let (start, end) = (tail[b] as usize, tail[tail.len() - 1] as usize);
+    head_pre[a] + m.dist(head_end, start) + inner + m.dist(end, depot)
+}
+
+/// The change in length when `tour[p]` is replaced by `u`.
+pub fn replace_delta(m: &impl Metric, depot: usize, tour: &[u32], p: usize, u: usize) -> f64 {
+    let t = tour[p] as usize;
+    let prev = if p == 0 { depot } else { tour[p - 1] as usize };
+    let next = if p + 1 == tour.len() { depot } else { tour[p + 1] as usize };
+    m.dist(prev, u) + m.dist(u, next) - m.dist(prev, t) - m.dist(t, next)
+}
+
+enum Exchange {
+    Swap { p: usize, q: usize },
+    /// `r' = r[..a] + g[b..]`, `g' = g[..b] + r[a..]`.
+    Tails { a: usize, b: usize },
+}
+
+impl<M: Metric> Fast<'_, M> {
+    /// Tries a swap or a 2-opt* between task node `t` and its nearest tasks in other routes;
+    /// applies the best that improves the plan.
+    pub fn exchange(&mut self, plan: &mut Plan, t: usize) -> bool {
+        let m = self.m;
+        let r = plan.route_of[t] as usize;
+        let p = plan.pos[t] as usize;
+        let current = plan.loads.objective();
+        let mut best: Option<(Objective, usize, Exchange, f64, f64)> = None;
+        let mut pre_r = std::mem::take(&mut self.pre_a);
+        let mut pre_g = std::mem::take(&mut self.pre_b);
+        prefixes(m, r, &plan.tours[r], &mut pre_r);
+        let mut tried = 0;
+        for &u in self.cands.tasks(t) {
+            let u = u as usize;
+            let g = plan.route_of[u] as usize;
+            if g == r {
+                continue;
+            }
+            tried += 1;
+            if tried > PARTNERS {
+                break;
+            }
+            let q = plan.pos[u] as usize;
+            let (tr, tg) = (&plan.tours[r], &plan.tours[g]);
+            prefixes(m, g, tg, &mut pre_g);
+            let mut consider = |cr: f64, cg: f64, ex: Exchange| {
+                let obj = plan.loads.after(r, cr, g, cg);
+                if obj.better_than(&current) && best.as_ref().is_none_or(|b| obj.better_than(&b.0)) {
+                    best = Some((obj, g, ex, cr, cg));
+                }
+            };
+            let cr = plan.loads.cost(r) + replace_delta(m, r, tr, p, u);
+            let cg = plan.loads.cost(g) + replace_delta(m, g, tg, q, t);
+            consider(cr, cg, Exchange::Swap { p, q });
+            // New edge t → u, and new edge u → t.
+            for (a, b) in [(p + 1, q), (p, q + 1)] {
+                let cr = spliced_cost(m, r, tr, &pre_r, a, tg, &pre_g, b);
+                let cg = spliced_cost(m, g, tg, &pre_g, b, tr, &pre_r, a);
+                consider(cr, cg, Exchange::Tails { a, b });
+            }
+        }
+        self.pre_a = pre_r;
+        self.pre_b = pre_g;
+        let Some((_, g, ex, ..)) = best else {
+            return false;
+        };
+        self.trial_from.clear();
+        self.trial_to.clear();
+        let (tr, tg) = (&plan.tours[r], &plan.tours[g]);
+        match ex {
+            Exchange::Swap { p, q } => {
+                self.trial_from.extend_from_slice(tr);
+                self.trial_to.extend_from_slice(tg);
+                std::mem::swap(&mut self.trial_from[p], &mut self.trial_to[q]);
+            }
+            Exchange::Tails { a, b } => {
+                self.trial_from.extend_from_slice(&tr[..a]);
+                self.trial_from.extend_from_slice(&tg[b..]);
+                self.trial_to.extend_from_slice(&tg[..b]);
+                self.trial_to.extend_from_slice(&tr[a..]);
+            }
+        }
+        let seeds = [t as u32];
+        let c_from = self.opt.optimize(m, self.cands, r, &mut self.trial_from, Seeds::Only(&seeds));
+        let c_to = self.opt.optimize(m, self.cands, g, &mut self.trial_to, Seeds::Only(&seeds));
+        if plan.loads.after(r, c_from, g, c_to).better_than(&current) {
+            plan.replace(r, &mut self.trial_from, c_from, g, &mut self.trial_to, c_to);
+            true
+        } else {
+            false
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::solver::distance::{Euclid, Matrix, UserMatrix};
+    use crate::solver::route::tour_cost;
+    use proptest::prelude::*;
+    use std::sync::Arc;
+
+    fn setup(pts: &[[f64; 2]], cut: usize) -> (Euclid, Vec<u32>, Vec<u32>) {
+        let n = pts.len();
+        let cut = 2 + cut % (n - 2);
+        (Euclid::new(pts.to_vec()), (2..cut as u32).collect(), (cut as u32..n as u32).collect())
+    }
+
+    fn points() -> impl Strategy<Value = Vec<[f64; 2]>> {
+        prop::collection::vec((0.0..100.0f64, 0.0..100.0f64).prop_map(|(x, y)| [x, y]), 4..40)
+    }
+
+    proptest! {
+        #[test]
+        fn the_two_opt_star_price_equals_the_recomputed_cost(pts in points(), cut in 0usize..100, a in 0usize..100, b in 0usize..100) {
+            let (m, r, g) = setup(&pts, cut);
+            let (a, b) = (a % (r.len() + 1), b % (g.len() + 1));
+            let (mut pr, mut pg) = (Vec::new(), Vec::new());
+            prefixes(&m, 0, &r, &mut pr);
+            prefixes(&m, 1, &g, &mut pg);
+            let priced = spliced_cost(&m, 0, &r, &pr, a, &g, &pg, b);
+            let joined: Vec<u32> = r[..a].iter().chain(&g[b..]).copied().collect();
+            prop_assert!((priced - tour_cost(&m, 0, &joined)).abs() < 1e-9);
+            let priced = spliced_cost(&m, 1, &g, &pg, b, &r, &pr, a);
+            let joined: Vec<u32> = g[..b].iter().chain(&r[a..]).copied().collect();
+            prop_assert!((priced - tour_cost(&m, 1, &joined)).abs() < 1e-9);
+        }
+
+        #[test]
+        fn the_swap_price_equals_the_recomputed_cost(pts in points(), cut in 0usize..100, p in 0usize..100, q in 0usize..100) {
+            let (m, r, g) = setup(&pts, cut);
+            let (p, q) = (p % r.len(), q % g.len());
+            let (mut r2, mut g2) = (r.clone(), g.clone());
+            std::mem::swap(&mut r2[p], &mut g2[q]);
+            let dr = replace_delta(&m, 0, &r, p, g[q] as usize);
+            let dg = replace_delta(&m, 1, &g, q, r[p] as usize);
+            prop_assert!((tour_cost(&m, 0, &r2) - tour_cost(&m, 0, &r) - dr).abs() < 1e-9);
+            prop_assert!((tour_cost(&m, 1, &g2) - tour_cost(&m, 1, &g) - dg).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn prices_hold_on_asymmetric_matrices() {
+        let n = 12;
+        let rows: Vec<Vec<f64>> = (0..n)
+            .map(|a| (0..n).map(|b| if a == b { 0.0 } else { ((a * 5 + b * 11) % 13 + 1) as f64 }).collect())
+            .collect();
+        let m = UserMatrix::new(Arc::new(Matrix::from_rows(rows).unwrap()));
+        let r: Vec<u32> = (2..7).collect();
+        let g: Vec<u32> = (7..12).collect();
+        let (mut pr, mut pg) = (Vec::new(), Vec::new());
+        prefixes(&m, 0, &r, &mut pr);
+        prefixes(&m, 1, &g, &mut pg);
+        for a in 0..=r.len() {
+            for b in 0..=g.len() {
+                let joined: Vec<u32> = r[..a].iter().chain(&g[b..]).copied().collect();
+                let priced = spliced_cost(&m, 0, &r, &pr, a, &g, &pg, b);
+                assert!((priced - tour_cost(&m, 0, &joined)).abs() < 1e-9);
+            }
+        }
+    }
+}
