@@ -6,6 +6,9 @@
 //! problems.
 
 pub mod cli;
+pub mod config;
 pub mod instances;
+pub mod jobs;
 pub mod solver;
+pub mod telemetry;
 pub mod wire;

@@ -1,0 +1,170 @@
+//! Every setting of `mtsp serve`, once: its flag, its `MTSP_*` variable, its default.
+//!
+//! A flag wins over its variable, which wins over the default. `Config::default()` gives the
+//! defaults without reading the environment (the tests start servers from it).
+
+use std::net::SocketAddr;
+use std::time::Duration;
+
+use clap::{Args, ValueEnum};
+
+pub const DEFAULT_LISTEN: &str = "127.0.0.1:8080";
+pub const DEFAULT_QUEUE_CAPACITY: usize = 64;
+pub const DEFAULT_JOB_TTL_S: u64 = 3600;
+/// 64 MiB: room for about a million tasks in the JSON form.
+pub const DEFAULT_MAX_BODY_BYTES: usize = 64 * 1024 * 1024;
+pub const DEFAULT_TIME_LIMIT_S: f64 = 30.0;
+pub const DEFAULT_MAX_TIME_LIMIT_S: f64 = 600.0;
+pub const DEFAULT_SYNC_MAX_TASKS: usize = 2000;
+pub const DEFAULT_SHUTDOWN_GRACE_S: u64 = 10;
+pub const DEFAULT_MAX_AGENTS: usize = 10_000;
+pub const DEFAULT_MAX_TASKS: usize = 1_000_000;
+pub const DEFAULT_REQUEST_TIMEOUT_S: u64 = 60;
+
+/// How log lines are written (to standard error).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum)]
+pub enum LogFormat {
+    /// Human-readable lines.
+    #[default]
+    Text,
+    /// One JSON object per line.
+    Json,
+}
+
+/// The service's configuration.
+#[derive(Args, Clone, Debug)]
+pub struct Config {
+    /// The address to listen on; port 0 picks a free port (the bound address is printed).
+    #[arg(long, env = "MTSP_LISTEN", default_value = DEFAULT_LISTEN)]
+    pub listen: SocketAddr,
+    /// Solver worker threads [default: the number of cores].
+    #[arg(long, env = "MTSP_WORKERS")]
+    pub workers: Option<usize>,
+    /// Jobs that may wait for a worker; beyond that, submissions get 429.
+    #[arg(long, env = "MTSP_QUEUE_CAPACITY", default_value_t = DEFAULT_QUEUE_CAPACITY)]
+    pub queue_capacity: usize,
+    /// Seconds a finished job (and its solution) is kept; then it is gone (404).
+    #[arg(long, env = "MTSP_JOB_TTL_S", default_value_t = DEFAULT_JOB_TTL_S)]
+    pub job_ttl_s: u64,
+    /// The largest request body accepted, in bytes (413 beyond).
+    #[arg(long, env = "MTSP_MAX_BODY_BYTES", default_value_t = DEFAULT_MAX_BODY_BYTES)]
+    pub max_body_bytes: usize,
+    /// The time limit of a job whose options set none, in seconds.
+    #[arg(long, env = "MTSP_DEFAULT_TIME_LIMIT_S", default_value_t = DEFAULT_TIME_LIMIT_S)]
+    pub default_time_limit_s: f64,
+    /// The most time any job may run, in seconds: larger `time_limit_s` options are capped.
+    #[arg(long, env = "MTSP_MAX_TIME_LIMIT_S", default_value_t = DEFAULT_MAX_TIME_LIMIT_S)]
+    pub max_time_limit_s: f64,
+    /// The most tasks `POST /v1/solve` takes; larger problems get 413 (use `/v1/jobs`).
+    #[arg(long, env = "MTSP_SYNC_MAX_TASKS", default_value_t = DEFAULT_SYNC_MAX_TASKS)]
+    pub sync_max_tasks: usize,
+    /// Seconds running jobs get to finish at shutdown before they are cancelled.
+    #[arg(long, env = "MTSP_SHUTDOWN_GRACE_S", default_value_t = DEFAULT_SHUTDOWN_GRACE_S)]
+    pub shutdown_grace_s: u64,
+    /// The most agents a problem may have (422 beyond).
+    #[arg(long, env = "MTSP_MAX_AGENTS", default_value_t = DEFAULT_MAX_AGENTS)]
+    pub max_agents: usize,
+    /// The most tasks a problem may have (422 beyond).
+    #[arg(long, env = "MTSP_MAX_TASKS", default_value_t = DEFAULT_MAX_TASKS)]
+    pub max_tasks: usize,
+    /// Seconds before a non-streaming request is answered 408; a synchronous solve gets at
+    /// most half of it.
+    #[arg(long, env = "MTSP_REQUEST_TIMEOUT_S", default_value_t = DEFAULT_REQUEST_TIMEOUT_S)]
+    pub request_timeout_s: u64,
+    /// `text` or `json`.
+    #[arg(long, env = "MTSP_LOG_FORMAT", value_enum, default_value_t = LogFormat::Text)]
+    pub log_format: LogFormat,
+}
+
+impl Default for Config {
+    fn default() -> Config {
+        Config {
+            listen: DEFAULT_LISTEN.parse().expect("the default address parses"),
+            workers: None,
+            queue_capacity: DEFAULT_QUEUE_CAPACITY,
+            job_ttl_s: DEFAULT_JOB_TTL_S,
+            max_body_bytes: DEFAULT_MAX_BODY_BYTES,
+            default_time_limit_s: DEFAULT_TIME_LIMIT_S,
+            max_time_limit_s: DEFAULT_MAX_TIME_LIMIT_S,
+            sync_max_tasks: DEFAULT_SYNC_MAX_TASKS,
+            shutdown_grace_s: DEFAULT_SHUTDOWN_GRACE_S,
+            max_agents: DEFAULT_MAX_AGENTS,
+            max_tasks: DEFAULT_MAX_TASKS,
+            request_timeout_s: DEFAULT_REQUEST_TIMEOUT_S,
+            log_format: LogFormat::Text,
+        }
+    }
+}
+
+impl Config {
+    /// The worker count: the setting, or the number of cores; at least 1.
+    pub fn workers(&self) -> usize {
+        self.workers
+            .unwrap_or_else(|| {
+                std::thread::available_parallelism()
+                    .map(|n| n.get())
+                    .unwrap_or(1)
+            })
+            .max(1)
+    }
+
+    pub fn job_ttl(&self) -> Duration {
+        Duration::from_secs(self.job_ttl_s)
+    }
+
+    pub fn default_time_limit(&self) -> Duration {
+        secs(self.default_time_limit_s)
+    }
+
+    pub fn max_time_limit(&self) -> Duration {
+        secs(self.max_time_limit_s)
+    }
+
+    pub fn shutdown_grace(&self) -> Duration {
+        Duration::from_secs(self.shutdown_grace_s)
+    }
+
+    pub fn request_timeout(&self) -> Duration {
+        Duration::from_secs(self.request_timeout_s.max(1))
+    }
+
+    /// The most time a synchronous solve may take: half the request timeout.
+    pub fn sync_time_limit(&self) -> Duration {
+        self.request_timeout() / 2
+    }
+}
+
+/// Seconds as a duration; nonsense (negative, NaN) becomes a millisecond, huge values a year.
+fn secs(s: f64) -> Duration {
+    if s.is_finite() && s > 0.0 {
+        Duration::from_secs_f64(s.min(365.0 * 86400.0))
+    } else {
+        Duration::from_millis(1)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        config: Config,
+    }
+
+    #[test]
+    fn flags_parse_and_the_rest_default() {
+        let cli = Cli::parse_from(["mtsp", "--listen", "0.0.0.0:9000", "--workers", "3"]);
+        assert_eq!(cli.config.listen.port(), 9000);
+        assert_eq!(cli.config.workers(), 3);
+        assert_eq!(cli.config.queue_capacity, DEFAULT_QUEUE_CAPACITY);
+    }
+
+    #[test]
+    fn the_sync_limit_is_half_the_request_timeout() {
+        let c = Config::default();
+        assert_eq!(c.sync_time_limit(), Duration::from_secs(30));
+    }
+}
