@@ -5,10 +5,12 @@
 //! JSON forms shared by the API and the CLI; `instances` reads benchmark files and generates
 //! problems.
 
+pub mod api;
 pub mod cli;
 pub mod config;
 pub mod instances;
 pub mod jobs;
+pub mod server;
 pub mod solver;
 pub mod telemetry;
 pub mod wire;

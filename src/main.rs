@@ -1,8 +1,10 @@
 use std::process::ExitCode;
+use std::time::Duration;
 
 use clap::{Parser, Subcommand};
 
 use mtsp::cli::{gen_command, solve_command, GenArgs, SolveArgs};
+use mtsp::config::Config;
 
 /// Min-max multi-depot multiple TSP: solve, generate and benchmark problems.
 #[derive(Parser)]
@@ -18,6 +20,20 @@ enum Command {
     Solve(SolveArgs),
     /// Write a seeded random problem in the JSON form.
     Gen(GenArgs),
+    /// Run the HTTP service (every flag also reads an MTSP_* environment variable).
+    Serve(Config),
+    /// GET a URL and exit 0 if and only if it answers 200 (for container health checks).
+    Healthcheck {
+        #[arg(
+            long,
+            env = "MTSP_HEALTHCHECK_URL",
+            default_value = "http://127.0.0.1:8080/healthz"
+        )]
+        url: String,
+        /// Seconds to wait for the answer.
+        #[arg(long, default_value_t = 5)]
+        timeout_s: u64,
+    },
 }
 
 fn main() -> ExitCode {
@@ -25,11 +41,41 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Solve(args) => solve_command(args),
         Command::Gen(args) => gen_command(args),
+        Command::Serve(config) => return serve(config),
+        Command::Healthcheck { url, timeout_s } => {
+            return match mtsp::server::healthcheck(&url, Duration::from_secs(timeout_s.max(1))) {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(e) => {
+                    eprintln!("mtsp healthcheck: {e}");
+                    ExitCode::FAILURE
+                }
+            };
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("mtsp: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn serve(config: Config) -> ExitCode {
+    let runtime = match tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+    {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("mtsp: cannot start the runtime: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    match runtime.block_on(mtsp::server::serve(config)) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("mtsp serve: {e}");
             ExitCode::FAILURE
         }
     }

@@ -1,0 +1,209 @@
+//! One error type for every handler, answered as RFC 9457 problem JSON
+//! (`application/problem+json`), and the middleware that gives the same form to the errors
+//! axum and tower-http produce themselves (unknown route, wrong method, body limit, timeout).
+
+use axum::body::Body;
+use axum::http::{header, HeaderValue, StatusCode};
+use axum::response::{IntoResponse, Response};
+use serde::{Deserialize, Serialize};
+
+use crate::solver::problem::ProblemError;
+
+pub const PROBLEM_JSON: &str = "application/problem+json";
+
+/// One field at fault.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FieldProblem {
+    /// A JSON pointer into the request body, e.g. `/tasks/17/location`.
+    pub pointer: String,
+    pub message: String,
+}
+
+/// The problem JSON body.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ProblemDetails {
+    #[serde(rename = "type")]
+    pub kind: String,
+    pub title: String,
+    pub status: u16,
+    pub detail: String,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub errors: Vec<FieldProblem>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum ApiError {
+    /// The body is not JSON (400).
+    #[error("malformed JSON: {0}")]
+    MalformedJson(String),
+    /// A query or path parameter is wrong (400).
+    #[error("{0}")]
+    BadRequest(String),
+    /// Well-formed JSON that is not a valid problem (422).
+    #[error("the problem is invalid")]
+    Invalid(Vec<FieldProblem>),
+    #[error("{0}")]
+    NotFound(String),
+    #[error("method not allowed")]
+    MethodNotAllowed,
+    #[error("request timed out")]
+    Timeout,
+    /// The job has no solution (yet) (409).
+    #[error("{0}")]
+    NoSolution(String),
+    #[error("{0}")]
+    TooLarge(String),
+    #[error("{0}")]
+    UnsupportedMediaType(String),
+    #[error("the queue is full")]
+    QueueFull { retry_after_s: u64 },
+    #[error("{0}")]
+    Unavailable(String),
+    /// Logged in full; the client only learns that something went wrong.
+    #[error("internal error: {0}")]
+    Internal(String),
+    /// Any other status an inner layer produced.
+    #[error("{1}")]
+    Other(StatusCode, String),
+}
+
+impl From<ProblemError> for ApiError {
+    fn from(e: ProblemError) -> ApiError {
+        ApiError::Invalid(
+            e.errors
+                .into_iter()
+                .map(|f| FieldProblem {
+                    pointer: f.path.pointer(),
+                    message: f.message,
+                })
+                .collect(),
+        )
+    }
+}
+
+impl ApiError {
+    pub fn status(&self) -> StatusCode {
+        match self {
+            ApiError::MalformedJson(_) | ApiError::BadRequest(_) => StatusCode::BAD_REQUEST,
+            ApiError::Invalid(_) => StatusCode::UNPROCESSABLE_ENTITY,
+            ApiError::NotFound(_) => StatusCode::NOT_FOUND,
+            ApiError::MethodNotAllowed => StatusCode::METHOD_NOT_ALLOWED,
+            ApiError::Timeout => StatusCode::REQUEST_TIMEOUT,
+            ApiError::NoSolution(_) => StatusCode::CONFLICT,
+            ApiError::TooLarge(_) => StatusCode::PAYLOAD_TOO_LARGE,
+            ApiError::UnsupportedMediaType(_) => StatusCode::UNSUPPORTED_MEDIA_TYPE,
+            ApiError::QueueFull { .. } => StatusCode::TOO_MANY_REQUESTS,
+            ApiError::Unavailable(_) => StatusCode::SERVICE_UNAVAILABLE,
+            ApiError::Internal(_) => StatusCode::INTERNAL_SERVER_ERROR,
+            ApiError::Other(s, _) => *s,
+        }
+    }
+
+    /// A short name for the `type` URI.
+    fn slug(&self) -> &'static str {
+        match self {
+            ApiError::MalformedJson(_) => "malformed-json",
+            ApiError::BadRequest(_) => "bad-request",
+            ApiError::Invalid(_) => "invalid-problem",
+            ApiError::NotFound(_) => "not-found",
+            ApiError::MethodNotAllowed => "method-not-allowed",
+            ApiError::Timeout => "timeout",
+            ApiError::NoSolution(_) => "no-solution",
+            ApiError::TooLarge(_) => "too-large",
+            ApiError::UnsupportedMediaType(_) => "unsupported-media-type",
+            ApiError::QueueFull { .. } => "queue-full",
+            ApiError::Unavailable(_) => "unavailable",
+            ApiError::Internal(_) => "internal",
+            ApiError::Other(..) => "error",
+        }
+    }
+
+    pub fn details(&self) -> ProblemDetails {
+        let status = self.status();
+        let detail = match self {
+            ApiError::Internal(_) => "the server could not complete the request".to_string(),
+            ApiError::Invalid(errors) => {
+                let n = errors.len();
+                format!(
+                    "the body is JSON but not a valid problem: {n} error{}",
+                    if n == 1 { "" } else { "s" }
+                )
+            }
+            ApiError::QueueFull { retry_after_s } => {
+                format!("the job queue is full; retry in {retry_after_s} s")
+            }
+            other => other.to_string(),
+        };
+        ProblemDetails {
+            kind: format!("urn:mtsp:problem:{}", self.slug()),
+            title: status.canonical_reason().unwrap_or("Error").to_string(),
+            status: status.as_u16(),
+            detail,
+            errors: match self {
+                ApiError::Invalid(e) => e.clone(),
+                _ => Vec::new(),
+            },
+        }
+    }
+}
+
+impl IntoResponse for ApiError {
+    fn into_response(self) -> Response {
+        if let ApiError::Internal(e) = &self {
+            tracing::error!(error = %e, "internal error");
+        }
+        let body = serde_json::to_vec(&self.details()).unwrap_or_default();
+        let mut res = (self.status(), body).into_response();
+        res.headers_mut()
+            .insert(header::CONTENT_TYPE, HeaderValue::from_static(PROBLEM_JSON));
+        if let ApiError::QueueFull { retry_after_s } = self {
+            res.headers_mut()
+                .insert(header::RETRY_AFTER, HeaderValue::from(retry_after_s));
+        }
+        res
+    }
+}
+
+/// Middleware: an error response that is not problem JSON yet (axum's plain-text rejections,
+/// the empty 404/405, tower-http's 413 and 408) is rewritten as problem JSON, keeping its
+/// status and headers such as `Allow`.
+pub async fn problemize(res: Response) -> Response {
+    let status = res.status();
+    if !(status.is_client_error() || status.is_server_error()) {
+        return res;
+    }
+    let is_problem = res
+        .headers()
+        .get(header::CONTENT_TYPE)
+        .and_then(|v| v.to_str().ok())
+        .is_some_and(|v| v.starts_with(PROBLEM_JSON));
+    if is_problem {
+        return res;
+    }
+    let (mut parts, body) = res.into_parts();
+    let text = axum::body::to_bytes(body, 4096)
+        .await
+        .ok()
+        .and_then(|b| String::from_utf8(b.to_vec()).ok())
+        .filter(|s| !s.trim().is_empty());
+    let err = match status {
+        StatusCode::NOT_FOUND => ApiError::NotFound("no such resource".into()),
+        StatusCode::METHOD_NOT_ALLOWED => ApiError::MethodNotAllowed,
+        StatusCode::REQUEST_TIMEOUT => ApiError::Timeout,
+        StatusCode::PAYLOAD_TOO_LARGE => ApiError::TooLarge(
+            text.unwrap_or_else(|| "the request body is larger than the server accepts".into()),
+        ),
+        s => ApiError::Other(
+            s,
+            text.unwrap_or_else(|| s.canonical_reason().unwrap_or("error").to_string()),
+        ),
+    };
+    let fresh = err.into_response();
+    parts.headers.remove(header::CONTENT_LENGTH);
+    parts.headers.remove(header::CONTENT_ENCODING);
+    for (k, v) in fresh.headers() {
+        parts.headers.insert(k, v.clone());
+    }
+    let body = fresh.into_body();
+    Response::from_parts(parts, Body::new(body))
+}

@@ -1,0 +1,118 @@
+//! The problem body extractor: content type, size, JSON syntax and validation, each refused
+//! with its own problem JSON (415, 413, 400, 422). Parse, don't validate twice: a handler that
+//! takes `ProblemJson` holds a valid `Problem`.
+
+use axum::body::Bytes;
+use axum::extract::{FromRequest, Request};
+use axum::http::{header, StatusCode};
+
+use super::error::{ApiError, FieldProblem};
+use super::AppState;
+use crate::solver::problem::Problem;
+use crate::solver::Options;
+use crate::wire::{DecodeError, ProblemDto};
+
+/// Bodies larger than this are decoded on a blocking thread, off the async workers.
+const DECODE_INLINE_MAX: usize = 64 * 1024;
+
+/// A validated problem and its options, from a JSON body.
+#[derive(Debug)]
+pub struct ProblemJson(pub Problem, pub Options);
+
+/// Returns true if and only if `value` names JSON (`application/json` or `application/*+json`,
+/// with any parameters).
+pub fn is_json(value: &str) -> bool {
+    let essence = value
+        .split(';')
+        .next()
+        .unwrap_or("")
+        .trim()
+        .to_ascii_lowercase();
+    essence == "application/json"
+        || (essence.starts_with("application/") && essence.ends_with("+json"))
+}
+
+impl FromRequest<AppState> for ProblemJson {
+    type Rejection = ApiError;
+
+    async fn from_request(req: Request, state: &AppState) -> Result<ProblemJson, ApiError> {
+        let content_type = req
+            .headers()
+            .get(header::CONTENT_TYPE)
+            .and_then(|v| v.to_str().ok())
+            .unwrap_or("");
+        if !is_json(content_type) {
+            return Err(ApiError::UnsupportedMediaType(format!(
+                "the body must be application/json, not {:?}",
+                content_type
+            )));
+        }
+        let bytes = Bytes::from_request(req, state).await.map_err(|rejection| {
+            if rejection.status() == StatusCode::PAYLOAD_TOO_LARGE {
+                ApiError::TooLarge(format!(
+                    "the body is larger than {} bytes",
+                    state.limits.max_body_bytes
+                ))
+            } else {
+                ApiError::BadRequest(rejection.body_text())
+            }
+        })?;
+        let limits = state.limits.clone();
+        if bytes.len() <= DECODE_INLINE_MAX {
+            decode(&bytes, limits.max_agents, limits.max_tasks)
+        } else {
+            tokio::task::spawn_blocking(move || decode(&bytes, limits.max_agents, limits.max_tasks))
+                .await
+                .map_err(|e| ApiError::Internal(format!("decoding task: {e}")))?
+        }
+    }
+}
+
+/// Decodes and validates a problem body, with the server's size caps.
+pub fn decode(bytes: &[u8], max_agents: usize, max_tasks: usize) -> Result<ProblemJson, ApiError> {
+    let dto = ProblemDto::from_json(bytes).map_err(|e| match e {
+        DecodeError::Syntax(s) => ApiError::MalformedJson(s),
+        DecodeError::Invalid(p) => ApiError::from(p),
+    })?;
+    let mut too_big = Vec::new();
+    if dto.agents.len() > max_agents {
+        too_big.push(FieldProblem {
+            pointer: "/agents".into(),
+            message: format!("at most {max_agents} agents are accepted"),
+        });
+    }
+    if dto.tasks.len() > max_tasks {
+        too_big.push(FieldProblem {
+            pointer: "/tasks".into(),
+            message: format!("at most {max_tasks} tasks are accepted"),
+        });
+    }
+    if !too_big.is_empty() {
+        return Err(ApiError::Invalid(too_big));
+    }
+    let (problem, options) = dto.into_problem()?;
+    Ok(ProblemJson(problem, options))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn json_content_types_are_recognised() {
+        assert!(is_json("application/json"));
+        assert!(is_json("Application/JSON; charset=utf-8"));
+        assert!(is_json("application/problem+json"));
+        assert!(!is_json("text/plain"));
+        assert!(!is_json(""));
+    }
+
+    #[test]
+    fn size_caps_point_at_the_list() {
+        let body = br#"{"agents": [{"depot": [0, 0]}, {"depot": [1, 1]}], "tasks": [{"location": [1, 1]}]}"#;
+        match decode(body, 1, 10) {
+            Err(ApiError::Invalid(e)) => assert_eq!(e[0].pointer, "/agents"),
+            other => panic!("{other:?}"),
+        }
+    }
+}

@@ -1,0 +1,163 @@
+//! The HTTP layer: the router, its middleware, and the route table the OpenAPI test reads.
+//!
+//! Handlers are thin: the body extractor yields a validated problem, `jobs` runs it, and every
+//! failure is an `ApiError` answered as problem JSON.
+
+pub mod error;
+pub mod events;
+pub mod extract;
+pub mod health;
+pub mod jobs;
+
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use axum::extract::{DefaultBodyLimit, MatchedPath, Request};
+use axum::http::StatusCode;
+use axum::middleware::{self, Next};
+use axum::response::Response;
+use axum::routing::{get, post};
+use axum::Router;
+use tower_http::compression::CompressionLayer;
+use tower_http::limit::RequestBodyLimitLayer;
+use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
+use tower_http::timeout::TimeoutLayer;
+use tower_http::trace::TraceLayer;
+
+use crate::config::Config;
+use crate::jobs::Jobs;
+
+/// Every route: method and path, exactly as `openapi.yaml` spells them.
+pub const ROUTES: &[(&str, &str)] = &[
+    ("GET", "/v1/jobs"),
+    ("POST", "/v1/jobs"),
+    ("GET", "/v1/jobs/{id}"),
+    ("DELETE", "/v1/jobs/{id}"),
+    ("GET", "/v1/jobs/{id}/events"),
+    ("GET", "/v1/jobs/{id}/solution"),
+    ("POST", "/v1/solve"),
+    ("GET", "/healthz"),
+    ("GET", "/readyz"),
+    ("GET", "/openapi.yaml"),
+    ("GET", "/metrics"),
+];
+
+/// The limits the handlers apply.
+#[derive(Clone, Debug)]
+pub struct Limits {
+    pub max_body_bytes: usize,
+    pub max_agents: usize,
+    pub max_tasks: usize,
+    pub sync_max_tasks: usize,
+    pub sync_time_limit: Duration,
+    pub request_timeout: Duration,
+    /// How often an idle event stream gets a keep-alive comment.
+    pub keep_alive: Duration,
+}
+
+impl Limits {
+    pub fn from_config(c: &Config) -> Limits {
+        Limits {
+            max_body_bytes: c.max_body_bytes,
+            max_agents: c.max_agents,
+            max_tasks: c.max_tasks,
+            sync_max_tasks: c.sync_max_tasks,
+            sync_time_limit: c.sync_time_limit(),
+            request_timeout: c.request_timeout(),
+            keep_alive: Duration::from_secs(15),
+        }
+    }
+}
+
+/// What every handler can reach.
+#[derive(Clone)]
+pub struct AppState {
+    pub jobs: Jobs,
+    pub limits: Arc<Limits>,
+}
+
+/// The application: routes, the problem-JSON rewrite of bare errors, metrics, compression,
+/// body limit, timeouts (not on the event stream), tracing and request ids.
+pub fn router(state: AppState) -> Router {
+    let limits = state.limits.clone();
+    let timed = Router::new()
+        .route("/v1/jobs", post(jobs::create).get(jobs::list))
+        .route("/v1/jobs/{id}", get(jobs::show).delete(jobs::cancel))
+        .route("/v1/jobs/{id}/solution", get(jobs::solution))
+        .route("/v1/solve", post(jobs::solve))
+        .route("/healthz", get(health::healthz))
+        .route("/readyz", get(health::readyz))
+        .route("/openapi.yaml", get(health::openapi))
+        .route("/metrics", get(health::metrics))
+        .layer(TimeoutLayer::with_status_code(
+            StatusCode::REQUEST_TIMEOUT,
+            limits.request_timeout,
+        ));
+    let streaming = Router::new().route("/v1/jobs/{id}/events", get(events::events));
+    timed
+        .merge(streaming)
+        .fallback(not_found)
+        .layer(DefaultBodyLimit::disable())
+        .layer(RequestBodyLimitLayer::new(limits.max_body_bytes))
+        .layer(middleware::map_response(error::problemize))
+        .layer(CompressionLayer::new())
+        .layer(middleware::from_fn(track_metrics))
+        .layer(
+            TraceLayer::new_for_http()
+                .make_span_with(|req: &Request| {
+                    let route = req
+                        .extensions()
+                        .get::<MatchedPath>()
+                        .map(|m| m.as_str().to_string())
+                        .unwrap_or_else(|| "unmatched".into());
+                    let request_id = req
+                        .headers()
+                        .get("x-request-id")
+                        .and_then(|v| v.to_str().ok())
+                        .unwrap_or("");
+                    tracing::info_span!(
+                        "request",
+                        method = %req.method(),
+                        route,
+                        uri = %req.uri(),
+                        request_id,
+                        status = tracing::field::Empty,
+                        latency_ms = tracing::field::Empty,
+                    )
+                })
+                .on_request(())
+                .on_response(|res: &Response, latency: Duration, span: &tracing::Span| {
+                    span.record("status", res.status().as_u16());
+                    span.record("latency_ms", latency.as_millis() as u64);
+                    tracing::info!("response");
+                }),
+        )
+        .layer(PropagateRequestIdLayer::x_request_id())
+        .layer(SetRequestIdLayer::x_request_id(MakeRequestUuid))
+        .with_state(state)
+}
+
+async fn not_found() -> error::ApiError {
+    error::ApiError::NotFound("no such resource".into())
+}
+
+/// Counts requests by method, matched route and status, and records their latency.
+async fn track_metrics(req: Request, next: Next) -> Response {
+    let route = req
+        .extensions()
+        .get::<MatchedPath>()
+        .map(|m| m.as_str().to_string())
+        .unwrap_or_else(|| "unmatched".into());
+    let method = req.method().to_string();
+    let start = Instant::now();
+    let res = next.run(req).await;
+    let labels = [
+        ("method", method),
+        ("route", route),
+        ("status", res.status().as_u16().to_string()),
+    ];
+    metrics::counter!("mtsp_http_requests_total", &labels).increment(1);
+    metrics::histogram!("mtsp_http_request_duration_seconds", &labels)
+        .record(start.elapsed().as_secs_f64());
+    res
+}
