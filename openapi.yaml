@@ -1,0 +1,833 @@
+openapi: 3.1.0
+info:
+  title: mtsp
+  version: 0.1.0
+  summary: Min-max multi-depot multiple TSP solver as a service.
+  description: |
+    Submit a problem (agents at depots, tasks at locations), follow the solve live over
+    server-sent events, fetch the solution. Every route below is served by `mtsp serve`.
+
+    Every error is RFC 9457 problem JSON (`application/problem+json`) with `type`, `title`,
+    `status`, `detail`, and `errors: [{pointer, message}]` when fields of the body are at
+    fault.
+  license:
+    name: MIT
+    identifier: MIT
+servers:
+  - url: http://127.0.0.1:8080
+tags:
+  - name: jobs
+  - name: solve
+  - name: operations
+paths:
+  /v1/jobs:
+    post:
+      tags: [jobs]
+      operationId: createJob
+      summary: Submit a problem as a job.
+      description: |
+        The job is queued for the worker pool and solved with its options' time limit (or
+        the server's default), capped by the server's maximum. Beyond the queue's capacity
+        the answer is 429 with `Retry-After`.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/ProblemRequest'
+            examples:
+              small:
+                $ref: '#/components/examples/SmallProblem'
+              matrix:
+                $ref: '#/components/examples/MatrixProblem'
+      responses:
+        '202':
+          description: Accepted; the job is queued.
+          headers:
+            Location:
+              description: The job's URL, `/v1/jobs/{id}`.
+              schema:
+                type: string
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Job'
+              examples:
+                queuedJob:
+                  $ref: '#/components/examples/QueuedJob'
+        '400':
+          $ref: '#/components/responses/MalformedJson'
+        '413':
+          $ref: '#/components/responses/TooLarge'
+        '415':
+          $ref: '#/components/responses/UnsupportedMediaType'
+        '422':
+          $ref: '#/components/responses/InvalidProblem'
+        '429':
+          $ref: '#/components/responses/QueueFull'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+        default:
+          $ref: '#/components/responses/Error'
+    get:
+      tags: [jobs]
+      operationId: listJobs
+      summary: The jobs, newest first, a page at a time.
+      parameters:
+        - name: limit
+          in: query
+          description: Jobs per page.
+          schema:
+            type: integer
+            minimum: 1
+            maximum: 100
+            default: 20
+        - name: cursor
+          in: query
+          description: The `next_cursor` of the previous page; absent for the first page.
+          schema:
+            type: string
+            pattern: '^[0-9]+$'
+      responses:
+        '200':
+          description: One page of jobs.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/JobList'
+              examples:
+                page:
+                  $ref: '#/components/examples/JobPage'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        default:
+          $ref: '#/components/responses/Error'
+  /v1/jobs/{id}:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    get:
+      tags: [jobs]
+      operationId: getJob
+      summary: A job's status and latest progress.
+      responses:
+        '200':
+          description: The job.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Job'
+              examples:
+                succeededJob:
+                  $ref: '#/components/examples/SucceededJob'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        default:
+          $ref: '#/components/responses/Error'
+    delete:
+      tags: [jobs]
+      operationId: cancelJob
+      summary: Cancel a job.
+      description: |
+        A queued job never starts; a running solve stops within 100 ms and keeps its best
+        solution so far. The answer waits up to 2 s for the job to stop and then shows it;
+        a finished job is left as it is.
+      responses:
+        '200':
+          description: The job after the cancel request.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Job'
+              examples:
+                cancelledJob:
+                  $ref: '#/components/examples/CancelledJob'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        default:
+          $ref: '#/components/responses/Error'
+  /v1/jobs/{id}/events:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    get:
+      tags: [jobs]
+      operationId: jobEvents
+      summary: The job's progress as server-sent events.
+      description: |
+        `event: progress` events (data: a `Progress`), each with an increasing `id`, then
+        one `event: done` (data: the final `Job`), and the stream ends. A new subscriber
+        first gets the latest progress; with `Last-Event-ID` it gets the events after that
+        id that the job still holds (the last 1024). Keep-alive comments every 15 s.
+      parameters:
+        - name: Last-Event-ID
+          in: header
+          required: false
+          description: The id of the last event seen.
+          schema:
+            type: string
+      responses:
+        '200':
+          description: The event stream.
+          content:
+            text/event-stream:
+              schema:
+                type: string
+              example: |
+                event: progress
+                id: 1
+                data: {"phase":"construct","pass":0,"max_cost":250.1,"total_cost":712.4,"moves_accepted":0,"elapsed_ms":2}
+
+                event: done
+                id: 2
+                data: {"id":"0b9e4c9e-7d5a-4a4e-9a53-2f0f1b2c3d4e","status":"succeeded", ...}
+        '404':
+          $ref: '#/components/responses/NotFound'
+        default:
+          $ref: '#/components/responses/Error'
+  /v1/jobs/{id}/solution:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    get:
+      tags: [jobs]
+      operationId: jobSolution
+      summary: The job's solution.
+      description: |
+        Present once the job succeeded, or was stopped (time limit, cancel) while running:
+        then it is the best found, with `stop_reason` saying why the search ended.
+      responses:
+        '200':
+          description: The solution.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Solution'
+              examples:
+                solution:
+                  $ref: '#/components/examples/Solution'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '409':
+          description: The job has no solution (queued, running, failed, or cancelled before it started).
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/ProblemDetails'
+              example:
+                type: urn:mtsp:problem:no-solution
+                title: Conflict
+                status: 409
+                detail: job 0b9e4c9e-7d5a-4a4e-9a53-2f0f1b2c3d4e is running and has no solution
+        default:
+          $ref: '#/components/responses/Error'
+  /v1/solve:
+    post:
+      tags: [solve]
+      operationId: solve
+      summary: Solve a small problem synchronously.
+      description: |
+        For problems of at most the server's `sync-max-tasks` tasks (413 beyond: use
+        `POST /v1/jobs`). The solve runs on the worker pool with at most half the request
+        timeout.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/ProblemRequest'
+            examples:
+              small:
+                $ref: '#/components/examples/SmallProblem'
+      responses:
+        '200':
+          description: The solution.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Solution'
+              examples:
+                solution:
+                  $ref: '#/components/examples/Solution'
+        '400':
+          $ref: '#/components/responses/MalformedJson'
+        '408':
+          $ref: '#/components/responses/Timeout'
+        '413':
+          $ref: '#/components/responses/TooLarge'
+        '415':
+          $ref: '#/components/responses/UnsupportedMediaType'
+        '422':
+          $ref: '#/components/responses/InvalidProblem'
+        '429':
+          $ref: '#/components/responses/QueueFull'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+        default:
+          $ref: '#/components/responses/Error'
+  /healthz:
+    get:
+      tags: [operations]
+      operationId: healthz
+      summary: The process is up.
+      responses:
+        '200':
+          description: Up.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Health'
+              example:
+                status: ok
+        default:
+          $ref: '#/components/responses/Error'
+  /readyz:
+    get:
+      tags: [operations]
+      operationId: readyz
+      summary: The pool takes work and a tiny solve succeeds.
+      responses:
+        '200':
+          description: Ready.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Health'
+              example:
+                status: ready
+        '503':
+          $ref: '#/components/responses/Unavailable'
+        default:
+          $ref: '#/components/responses/Error'
+  /openapi.yaml:
+    get:
+      tags: [operations]
+      operationId: openapi
+      summary: This contract.
+      responses:
+        '200':
+          description: The OpenAPI document.
+          content:
+            application/yaml:
+              schema:
+                type: string
+              example: "openapi: 3.1.0\n..."
+        default:
+          $ref: '#/components/responses/Error'
+  /metrics:
+    get:
+      tags: [operations]
+      operationId: metrics
+      summary: Prometheus metrics.
+      description: |
+        `mtsp_jobs_submitted_total`, `mtsp_jobs_finished_total{status}`,
+        `mtsp_jobs_rejected_total`, `mtsp_queue_depth`, `mtsp_jobs_running`,
+        `mtsp_solve_duration_seconds`, `mtsp_problem_tasks`, `mtsp_problem_agents`,
+        `mtsp_http_requests_total{method,route,status}`,
+        `mtsp_http_request_duration_seconds{method,route,status}`.
+      responses:
+        '200':
+          description: The Prometheus text exposition format.
+          content:
+            text/plain:
+              schema:
+                type: string
+              example: "# TYPE mtsp_jobs_submitted_total counter\nmtsp_jobs_submitted_total 3\n"
+        default:
+          $ref: '#/components/responses/Error'
+components:
+  parameters:
+    JobId:
+      name: id
+      in: path
+      required: true
+      description: The job's id (a UUID); an unknown or expired id is 404.
+      schema:
+        type: string
+        format: uuid
+  schemas:
+    Point:
+      type: array
+      description: x, y.
+      items:
+        type: number
+        minimum: -1000000000000
+        maximum: 1000000000000
+      minItems: 2
+      maxItems: 2
+    Agent:
+      type: object
+      additionalProperties: false
+      required: [depot]
+      properties:
+        id:
+          type: string
+          description: Unique among agents; defaults to the agent's index.
+        depot:
+          $ref: '#/components/schemas/Point'
+    Task:
+      type: object
+      additionalProperties: false
+      required: [location]
+      properties:
+        id:
+          type: string
+          description: Unique among tasks; defaults to the task's index.
+        location:
+          $ref: '#/components/schemas/Point'
+    Options:
+      type: object
+      additionalProperties: false
+      properties:
+        algorithm:
+          type: string
+          enum: [paper, fast]
+          default: fast
+        neighbors:
+          type: integer
+          minimum: 1
+          maximum: 1000
+          default: 5
+          description: How many nearest depots each task may migrate to.
+        seed:
+          type: integer
+          minimum: 0
+          maximum: 18446744073709551615
+          default: 1
+        time_limit_s:
+          type: number
+          exclusiveMinimum: 0
+          maximum: 1000000000
+          description: Seconds; default and cap are server settings (30 s and 600 s by default).
+        max_passes:
+          type: integer
+          minimum: 0
+          maximum: 4294967295
+    Distance:
+      oneOf:
+        - type: object
+          additionalProperties: false
+          required: [type]
+          properties:
+            type:
+              const: euclidean
+        - type: object
+          additionalProperties: false
+          required: [type, matrix]
+          properties:
+            type:
+              const: matrix
+            matrix:
+              type: array
+              description: Square, depots first then tasks, non-negative entries.
+              items:
+                type: array
+                items:
+                  type: number
+                  minimum: 0
+                  maximum: 1000000000000
+    ProblemRequest:
+      type: object
+      additionalProperties: false
+      required: [agents, tasks]
+      properties:
+        agents:
+          type: array
+          minItems: 1
+          items:
+            $ref: '#/components/schemas/Agent'
+        tasks:
+          type: array
+          minItems: 1
+          items:
+            $ref: '#/components/schemas/Task'
+        options:
+          $ref: '#/components/schemas/Options'
+        distance:
+          $ref: '#/components/schemas/Distance'
+    JobStatus:
+      type: string
+      enum: [queued, running, succeeded, failed, cancelled]
+    Progress:
+      type: object
+      required: [phase, pass, max_cost, total_cost, moves_accepted, elapsed_ms]
+      properties:
+        phase:
+          type: string
+          enum: [construct, search, improve, polish]
+        pass:
+          type: integer
+          minimum: 0
+        max_cost:
+          type: number
+        total_cost:
+          type: number
+        moves_accepted:
+          type: integer
+          minimum: 0
+        elapsed_ms:
+          type: integer
+          minimum: 0
+    Job:
+      type: object
+      required: [id, status, created_at, started_at, finished_at, agents, tasks, progress, error]
+      properties:
+        id:
+          type: string
+          format: uuid
+        status:
+          $ref: '#/components/schemas/JobStatus'
+        created_at:
+          type: string
+          format: date-time
+        started_at:
+          type: [string, 'null']
+          format: date-time
+        finished_at:
+          type: [string, 'null']
+          format: date-time
+        agents:
+          type: integer
+          minimum: 1
+        tasks:
+          type: integer
+          minimum: 1
+        progress:
+          anyOf:
+            - $ref: '#/components/schemas/Progress'
+            - type: 'null'
+        error:
+          type: [string, 'null']
+    JobList:
+      type: object
+      required: [jobs, next_cursor]
+      properties:
+        jobs:
+          type: array
+          items:
+            $ref: '#/components/schemas/Job'
+        next_cursor:
+          type: [string, 'null']
+    Route:
+      type: object
+      required: [agent, tasks, cost]
+      properties:
+        agent:
+          type: string
+        tasks:
+          type: array
+          items:
+            type: string
+        cost:
+          type: number
+    Solution:
+      type: object
+      required: [max_cost, total_cost, routes, assignment, passes, moves_accepted, elapsed_ms, stop_reason, convergence]
+      properties:
+        max_cost:
+          type: number
+        total_cost:
+          type: number
+        routes:
+          type: array
+          items:
+            $ref: '#/components/schemas/Route'
+        assignment:
+          type: object
+          description: Task id → agent id.
+          additionalProperties:
+            type: string
+        passes:
+          type: integer
+          minimum: 0
+        moves_accepted:
+          type: integer
+          minimum: 0
+        elapsed_ms:
+          type: integer
+          minimum: 0
+        stop_reason:
+          type: string
+          enum: [converged, stalled, lower_bound, time_limit, pass_limit, cancelled]
+        lower_bound:
+          type: number
+        convergence:
+          type: array
+          items:
+            $ref: '#/components/schemas/Progress'
+    Health:
+      type: object
+      required: [status]
+      properties:
+        status:
+          type: string
+    FieldProblem:
+      type: object
+      required: [pointer, message]
+      properties:
+        pointer:
+          type: string
+          description: A JSON pointer into the request body.
+        message:
+          type: string
+    ProblemDetails:
+      type: object
+      description: RFC 9457 problem details.
+      required: [type, title, status, detail]
+      properties:
+        type:
+          type: string
+        title:
+          type: string
+        status:
+          type: integer
+          minimum: 400
+          maximum: 599
+        detail:
+          type: string
+        errors:
+          type: array
+          items:
+            $ref: '#/components/schemas/FieldProblem'
+  responses:
+    Error:
+      description: An error.
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/ProblemDetails'
+          example:
+            type: urn:mtsp:problem:method-not-allowed
+            title: Method Not Allowed
+            status: 405
+            detail: method not allowed
+    BadRequest:
+      description: A query parameter is wrong.
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/ProblemDetails'
+          example:
+            type: urn:mtsp:problem:bad-request
+            title: Bad Request
+            status: 400
+            detail: limit must be between 1 and 100
+    MalformedJson:
+      description: The body is not JSON.
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/ProblemDetails'
+          example:
+            type: urn:mtsp:problem:malformed-json
+            title: Bad Request
+            status: 400
+            detail: 'malformed JSON: EOF while parsing an object at line 1 column 1'
+    InvalidProblem:
+      description: The body is JSON but not a valid problem; `errors` names each field at fault.
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/ProblemDetails'
+          example:
+            type: urn:mtsp:problem:invalid-problem
+            title: Unprocessable Entity
+            status: 422
+            detail: 'the body is JSON but not a valid problem: 1 error'
+            errors:
+              - pointer: /tasks/17/location
+                message: invalid length 1, expected an array of length 2
+    NotFound:
+      description: No such job (or it expired), or no such route.
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/ProblemDetails'
+          example:
+            type: urn:mtsp:problem:not-found
+            title: Not Found
+            status: 404
+            detail: no job "0b9e4c9e-7d5a-4a4e-9a53-2f0f1b2c3d4e"
+    Timeout:
+      description: The request took longer than the server's request timeout.
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/ProblemDetails'
+          example:
+            type: urn:mtsp:problem:timeout
+            title: Request Timeout
+            status: 408
+            detail: request timed out
+    TooLarge:
+      description: The body is over the size limit, or (for `/v1/solve`) the problem is too big to solve synchronously.
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/ProblemDetails'
+          example:
+            type: urn:mtsp:problem:too-large
+            title: Payload Too Large
+            status: 413
+            detail: POST /v1/solve takes at most 2000 tasks; submit larger problems to POST /v1/jobs
+    UnsupportedMediaType:
+      description: The body is not `application/json`.
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/ProblemDetails'
+          example:
+            type: urn:mtsp:problem:unsupported-media-type
+            title: Unsupported Media Type
+            status: 415
+            detail: the body must be application/json, not "text/plain"
+    QueueFull:
+      description: The job queue is full; retry later.
+      headers:
+        Retry-After:
+          description: Seconds to wait.
+          schema:
+            type: integer
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/ProblemDetails'
+          example:
+            type: urn:mtsp:problem:queue-full
+            title: Too Many Requests
+            status: 429
+            detail: the job queue is full; retry in 1 s
+    Unavailable:
+      description: The server is shutting down, or not ready.
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/ProblemDetails'
+          example:
+            type: urn:mtsp:problem:unavailable
+            title: Service Unavailable
+            status: 503
+            detail: the server is shutting down
+  examples:
+    SmallProblem:
+      summary: Two agents, four tasks, Euclidean distances.
+      value:
+        agents:
+          - id: uav-1
+            depot: [0.0, 0.0]
+          - id: uav-2
+            depot: [10.0, 10.0]
+        tasks:
+          - id: t-1
+            location: [1.0, 2.0]
+          - id: t-2
+            location: [2.0, 1.0]
+          - id: t-3
+            location: [9.0, 8.0]
+          - id: t-4
+            location: [8.0, 9.0]
+        options:
+          algorithm: fast
+          neighbors: 2
+          seed: 1
+          time_limit_s: 5
+    MatrixProblem:
+      summary: One agent, two tasks, a user distance matrix (depot first).
+      value:
+        agents:
+          - id: van
+            depot: [0, 0]
+        tasks:
+          - id: a
+            location: [0, 1]
+          - id: b
+            location: [1, 0]
+        distance:
+          type: matrix
+          matrix:
+            - [0, 1, 1]
+            - [1, 0, 2]
+            - [1, 2, 0]
+    QueuedJob:
+      value:
+        id: 0b9e4c9e-7d5a-4a4e-9a53-2f0f1b2c3d4e
+        status: queued
+        created_at: '2026-12-13T09:00:00Z'
+        started_at: null
+        finished_at: null
+        agents: 2
+        tasks: 4
+        progress: null
+        error: null
+    SucceededJob:
+      value:
+        id: 0b9e4c9e-7d5a-4a4e-9a53-2f0f1b2c3d4e
+        status: succeeded
+        created_at: '2026-12-13T09:00:00Z'
+        started_at: '2026-12-13T09:00:00.001Z'
+        finished_at: '2026-12-13T09:00:00.012Z'
+        agents: 2
+        tasks: 4
+        progress:
+          phase: polish
+          pass: 2
+          max_cost: 6.47
+          total_cost: 12.94
+          moves_accepted: 0
+          elapsed_ms: 1
+        error: null
+    CancelledJob:
+      value:
+        id: 0b9e4c9e-7d5a-4a4e-9a53-2f0f1b2c3d4e
+        status: cancelled
+        created_at: '2026-12-13T09:00:00Z'
+        started_at: '2026-12-13T09:00:00.001Z'
+        finished_at: '2026-12-13T09:00:03.100Z'
+        agents: 200
+        tasks: 20000
+        progress:
+          phase: polish
+          pass: 4
+          max_cost: 104.2
+          total_cost: 11691.3
+          moves_accepted: 3503
+          elapsed_ms: 3099
+        error: null
+    JobPage:
+      value:
+        jobs:
+          - id: 0b9e4c9e-7d5a-4a4e-9a53-2f0f1b2c3d4e
+            status: succeeded
+            created_at: '2026-12-13T09:00:00Z'
+            started_at: '2026-12-13T09:00:00.001Z'
+            finished_at: '2026-12-13T09:00:00.012Z'
+            agents: 2
+            tasks: 4
+            progress: null
+            error: null
+        next_cursor: null
+    Solution:
+      value:
+        max_cost: 6.47
+        total_cost: 12.94
+        routes:
+          - agent: uav-1
+            tasks: [t-1, t-2]
+            cost: 6.47
+          - agent: uav-2
+            tasks: [t-3, t-4]
+            cost: 6.47
+        assignment:
+          t-1: uav-1
+          t-2: uav-1
+          t-3: uav-2
+          t-4: uav-2
+        passes: 2
+        moves_accepted: 0
+        elapsed_ms: 1
+        stop_reason: converged
+        lower_bound: 4.47
+        convergence:
+          - phase: construct
+            pass: 0
+            max_cost: 6.47
+            total_cost: 12.94
+            moves_accepted: 0
+            elapsed_ms: 0

@@ -22,6 +22,7 @@ pub struct Server {
 impl Server {
     /// Starts the worker pool; nothing listens until `run`.
     pub fn new(config: Config) -> Server {
+        crate::telemetry::metrics();
         let jobs = Jobs::start(jobs::Settings {
             workers: config.workers(),
             queue_capacity: config.queue_capacity,

@@ -10,10 +10,14 @@ use super::error::{ApiError, FieldProblem};
 use super::AppState;
 use crate::solver::problem::Problem;
 use crate::solver::Options;
-use crate::wire::{DecodeError, ProblemDto};
+use crate::wire::{DecodeError, DistanceDto, ProblemDto};
 
 /// Bodies larger than this are decoded on a blocking thread, off the async workers.
 const DECODE_INLINE_MAX: usize = 64 * 1024;
+
+/// The largest coordinate or distance accepted: beyond it sums of distances lose all
+/// precision (and may overflow), so such a problem is refused rather than solved badly.
+pub const MAX_COORDINATE: f64 = 1e12;
 
 /// A validated problem and its options, from a JSON body.
 #[derive(Debug)]
@@ -89,6 +93,29 @@ pub fn decode(bytes: &[u8], max_agents: usize, max_tasks: usize) -> Result<Probl
     }
     if !too_big.is_empty() {
         return Err(ApiError::Invalid(too_big));
+    }
+    let mut out_of_range = Vec::new();
+    let mut check = |pointer: String, values: &[f64]| {
+        if out_of_range.len() < 100 && values.iter().any(|v| v.abs() > MAX_COORDINATE) {
+            out_of_range.push(FieldProblem {
+                pointer,
+                message: format!("values must lie within ±{MAX_COORDINATE:e}"),
+            });
+        }
+    };
+    for (i, a) in dto.agents.iter().enumerate() {
+        check(format!("/agents/{i}/depot"), &a.depot);
+    }
+    for (i, t) in dto.tasks.iter().enumerate() {
+        check(format!("/tasks/{i}/location"), &t.location);
+    }
+    if let Some(DistanceDto::Matrix { matrix }) = &dto.distance {
+        for (i, row) in matrix.iter().enumerate() {
+            check(format!("/distance/matrix/{i}"), row);
+        }
+    }
+    if !out_of_range.is_empty() {
+        return Err(ApiError::Invalid(out_of_range));
     }
     let (problem, options) = dto.into_problem()?;
     Ok(ProblemJson(problem, options))

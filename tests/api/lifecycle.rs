@@ -1,0 +1,292 @@
+//! A job's life through the real server: submit, events, solution, cancel, limits, expiry.
+
+use std::collections::HashSet;
+use std::time::{Duration, Instant};
+
+use mtsp::jobs::JobStatus;
+use serde_json::{json, Value};
+
+use crate::helpers::*;
+
+#[tokio::test]
+async fn a_job_streams_to_done_and_its_solution_passes_the_checker() {
+    let app = spawn_app().await;
+    let p = problem(5, 400, 11);
+    let id = app.submit(&body(&p, json!({"seed": 3}))).await;
+    let events = app.events(&id, Some(0)).await;
+    let (done_id, job) = events.done.expect("a done event");
+    assert_eq!(job.status, JobStatus::Succeeded);
+    assert_eq!(events.after_done, 0);
+    assert!(!events.progress.is_empty());
+    let ids: Vec<u64> = events.progress.iter().map(|(i, _)| *i).collect();
+    assert!(ids.windows(2).all(|w| w[0] < w[1]), "ids increase: {ids:?}");
+    assert!(done_id > *ids.last().unwrap());
+    let costs: Vec<f64> = events.progress.iter().map(|(_, p)| p.max_cost).collect();
+    for w in costs.windows(2) {
+        assert!(
+            w[1] <= w[0] + 1e-9,
+            "max_cost rose in the stream: {costs:?}"
+        );
+    }
+
+    let solution = app.solution(&id).await;
+    assert_valid(&p, &solution);
+    let agents: HashSet<&str> = p.agents().iter().map(|a| a.id.as_str()).collect();
+    assert!(solution
+        .routes
+        .iter()
+        .all(|r| agents.contains(r.agent.as_str())));
+    assert_eq!(solution.assignment.len(), 400);
+    assert!(solution.assignment.keys().all(|t| t.starts_with("site-")));
+    assert_eq!(job.progress.unwrap().max_cost, solution.max_cost);
+}
+
+#[tokio::test]
+async fn a_late_subscriber_gets_the_latest_state_then_done_and_can_resume() {
+    let app = spawn_app().await;
+    let p = problem(3, 100, 2);
+    let id = app.submit(&body(&p, json!({}))).await;
+    app.wait_final(&id).await;
+    let late = app.events(&id, None).await;
+    assert_eq!(late.progress.len(), 1, "only the latest state");
+    let all = app.events(&id, Some(0)).await;
+    assert!(all.progress.len() >= 2);
+    assert_eq!(late.progress[0], *all.progress.last().unwrap());
+    let first = all.progress[0].0;
+    let resumed = app.events(&id, Some(first)).await;
+    assert_eq!(resumed.progress.len(), all.progress.len() - 1);
+    assert_eq!(resumed.progress[0].0, all.progress[1].0);
+    assert!(resumed.done.is_some());
+}
+
+#[tokio::test]
+async fn cancelling_a_running_job_stops_it_and_keeps_the_best_so_far() {
+    let app = spawn_app().await;
+    let id = app.submit(&big_body(json!({}))).await;
+    app.wait_running(&id).await;
+    let asked = Instant::now();
+    let res = app
+        .client
+        .delete(app.url(&format!("/v1/jobs/{id}")))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(res.status(), 200);
+    let job = app.wait_final(&id).await;
+    let took = asked.elapsed();
+    assert_eq!(job.status, JobStatus::Cancelled);
+    assert!(took < Duration::from_secs(5), "stopped after {took:?}");
+    let solution = app.solution(&id).await;
+    assert_eq!(solution.stop_reason, "cancelled");
+    assert_valid(&big_problem(), &solution);
+}
+
+#[tokio::test]
+async fn a_queued_job_cancelled_never_starts() {
+    let app = spawn_with(|c| c.workers = Some(1)).await;
+    let long = app.submit(&big_body(json!({}))).await;
+    app.wait_running(&long).await;
+    let queued = app.submit(&body(&problem(2, 10, 1), json!({}))).await;
+    let res = app
+        .client
+        .delete(app.url(&format!("/v1/jobs/{queued}")))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(res.status(), 200);
+    let job = app.job(&queued).await;
+    assert_eq!(job.status, JobStatus::Cancelled);
+    assert!(job.started_at.is_none());
+    let res = app
+        .client
+        .get(app.url(&format!("/v1/jobs/{queued}/solution")))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(res.status(), 409);
+}
+
+#[tokio::test]
+async fn the_time_limit_is_capped_by_the_server_and_keeps_the_best() {
+    let app = spawn_with(|c| c.max_time_limit_s = 0.5).await;
+    let started = Instant::now();
+    let id = app.submit(&big_body(json!({"time_limit_s": 1000}))).await;
+    let job = app.wait_final(&id).await;
+    assert_eq!(job.status, JobStatus::Succeeded);
+    assert!(started.elapsed() < Duration::from_secs(30));
+    let solution = app.solution(&id).await;
+    assert_eq!(solution.stop_reason, "time_limit");
+    assert_valid(&big_problem(), &solution);
+}
+
+#[tokio::test]
+async fn a_full_queue_answers_429_with_retry_after() {
+    let app = spawn_with(|c| {
+        c.workers = Some(1);
+        c.queue_capacity = 1;
+    })
+    .await;
+    let long = app.submit(&big_body(json!({}))).await;
+    app.wait_running(&long).await;
+    let small = body(&problem(2, 10, 1), json!({}));
+    app.submit(&small).await;
+    let res = app.post_json("/v1/jobs", &small).await;
+    assert_eq!(res.status(), 429);
+    let retry: u64 = res.headers()["retry-after"]
+        .to_str()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(retry >= 1);
+    assert_eq!(res.headers()["content-type"], "application/problem+json");
+    let problem: Value = res.json().await.unwrap();
+    assert_eq!(problem["status"], 429);
+    let res = app.post_json("/v1/solve", &small).await;
+    assert_eq!(res.status(), 429, "sync solves share the queue");
+}
+
+#[tokio::test]
+async fn twenty_concurrent_jobs_all_succeed() {
+    let app = spawn_app().await;
+    let problems: Vec<_> = (0..20).map(|i| problem(3, 60, i)).collect();
+    let bodies: Vec<Value> = problems
+        .iter()
+        .map(|p| body(p, json!({"seed": 1})))
+        .collect();
+    let ids = futures::future::join_all(bodies.iter().map(|b| app.submit(b))).await;
+    let ends = futures::future::join_all(ids.iter().map(|id| app.events(id, None))).await;
+    for ((p, id), events) in problems.iter().zip(&ids).zip(ends) {
+        assert_eq!(events.done.unwrap().1.status, JobStatus::Succeeded);
+        assert_valid(p, &app.solution(id).await);
+    }
+}
+
+#[tokio::test]
+async fn finished_jobs_expire_after_their_ttl() {
+    let app = spawn_with(|c| c.job_ttl_s = 1).await;
+    let id = app.submit(&body(&problem(2, 10, 1), json!({}))).await;
+    app.wait_final(&id).await;
+    tokio::time::sleep(Duration::from_millis(1300)).await;
+    for path in ["", "/solution", "/events"] {
+        let res = app
+            .client
+            .get(app.url(&format!("/v1/jobs/{id}{path}")))
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(res.status(), 404, "{path}");
+    }
+    assert!(app.jobs.all().is_empty(), "the sweeper removed it");
+}
+
+#[tokio::test]
+async fn jobs_are_listed_newest_first_a_page_at_a_time() {
+    let app = spawn_app().await;
+    let mut ids = Vec::new();
+    for i in 0..5 {
+        ids.push(app.submit(&body(&problem(2, 5, i), json!({}))).await);
+    }
+    ids.reverse();
+    let mut seen = Vec::new();
+    let mut cursor: Option<String> = None;
+    loop {
+        let mut url = app.url("/v1/jobs?limit=2");
+        if let Some(c) = &cursor {
+            url.push_str(&format!("&cursor={c}"));
+        }
+        let page: Value = app
+            .client
+            .get(url)
+            .send()
+            .await
+            .unwrap()
+            .json()
+            .await
+            .unwrap();
+        let jobs = page["jobs"].as_array().unwrap();
+        assert!(jobs.len() <= 2);
+        seen.extend(jobs.iter().map(|j| j["id"].as_str().unwrap().to_string()));
+        match page["next_cursor"].as_str() {
+            Some(c) => cursor = Some(c.to_string()),
+            None => break,
+        }
+    }
+    assert_eq!(seen, ids);
+    for bad in ["limit=0", "limit=101", "limit=x", "cursor=abc"] {
+        let res = app
+            .client
+            .get(app.url(&format!("/v1/jobs?{bad}")))
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(res.status(), 400, "{bad}");
+        assert_eq!(res.headers()["content-type"], "application/problem+json");
+    }
+}
+
+#[tokio::test]
+async fn a_small_problem_solves_synchronously_and_a_big_one_is_sent_to_jobs() {
+    let app = spawn_with(|c| c.sync_max_tasks = 50).await;
+    let p = problem(3, 50, 5);
+    let res = app.post_json("/v1/solve", &body(&p, json!({}))).await;
+    assert_eq!(res.status(), 200);
+    let solution: mtsp::wire::SolutionDto = res.json().await.unwrap();
+    assert_valid(&p, &solution);
+    assert!(app.jobs.all().is_empty(), "sync solves are not listed");
+
+    let res = app
+        .post_json("/v1/solve", &body(&problem(3, 51, 5), json!({})))
+        .await;
+    assert_eq!(res.status(), 413);
+    let problem: Value = res.json().await.unwrap();
+    assert!(problem["detail"].as_str().unwrap().contains("/v1/jobs"));
+}
+
+#[tokio::test]
+async fn health_readiness_contract_and_metrics_answer() {
+    let app = spawn_app().await;
+    let get = |path: &'static str| app.client.get(app.url(path)).send();
+    let res = get("/healthz").await.unwrap();
+    assert_eq!(res.status(), 200);
+    let res = get("/readyz").await.unwrap();
+    assert_eq!(res.status(), 200);
+    let res = get("/openapi.yaml").await.unwrap();
+    assert_eq!(res.status(), 200);
+    assert_eq!(res.text().await.unwrap(), mtsp::api::health::OPENAPI_YAML);
+    let id = app.submit(&body(&problem(2, 10, 1), json!({}))).await;
+    app.wait_final(&id).await;
+    let text = get("/metrics").await.unwrap().text().await.unwrap();
+    for name in [
+        "mtsp_jobs_submitted_total",
+        "mtsp_jobs_finished_total{status=\"succeeded\"}",
+        "mtsp_queue_depth",
+        "mtsp_jobs_running",
+        "mtsp_solve_duration_seconds_bucket",
+        "mtsp_problem_tasks_bucket",
+        "mtsp_http_requests_total{method=\"POST\",route=\"/v1/jobs\",status=\"202\"}",
+        "mtsp_http_request_duration_seconds_bucket",
+    ] {
+        assert!(text.contains(name), "{name} missing from\n{text}");
+    }
+}
+
+#[tokio::test]
+async fn a_graceful_shutdown_cancels_running_jobs_and_ends_their_streams() {
+    let app = spawn_with(|c| c.shutdown_grace_s = 0).await;
+    let id = app.submit(&big_body(json!({}))).await;
+    app.wait_running(&id).await;
+    let stream = app
+        .client
+        .get(app.url(&format!("/v1/jobs/{id}/events")))
+        .send()
+        .await
+        .unwrap();
+    let reader = tokio::spawn(read_events(stream));
+    let jobs = app.jobs.clone();
+    tokio::time::timeout(Duration::from_secs(30), app.shutdown())
+        .await
+        .expect("the server stops");
+    let events = reader.await.unwrap();
+    assert_eq!(events.done.unwrap().1.status, JobStatus::Cancelled);
+    assert_eq!(jobs.running(), 0);
+}

@@ -1,0 +1,7 @@
+mod boundary;
+mod errors;
+mod helpers;
+mod lifecycle;
+mod openapi;
+mod router;
+mod shutdown;
