@@ -87,7 +87,7 @@ paths:
           description: The `next_cursor` of the previous page; absent for the first page.
           schema:
             type: string
-            pattern: '^[0-9]+$'
+            pattern: '^[0-9]{1,19}$'
       responses:
         '200':
           description: One page of jobs.
@@ -128,8 +128,9 @@ paths:
       operationId: cancelJob
       summary: Cancel a job.
       description: |
-        A queued job never starts; a running solve stops within 100 ms and keeps its best
-        solution so far. The answer waits up to 2 s for the job to stop and then shows it;
+        Cancels; it does not remove: the job stays readable (status `cancelled`) until its
+        time to live runs out. A queued job never starts; a running solve stops within 100 ms
+        and keeps its best solution so far. The answer waits up to 2 s for the job to stop and then shows it;
         a finished job is left as it is.
       responses:
         '200':
@@ -170,7 +171,21 @@ paths:
           content:
             text/event-stream:
               schema:
-                type: string
+                description: |
+                  Each event: `event` is `progress` (data: a `Progress` as JSON) or `done`
+                  (data: the final `Job` as JSON); `id` is the event's decimal number.
+                type: object
+                required: [event, data]
+                properties:
+                  event:
+                    type: string
+                    enum: [progress, done]
+                  id:
+                    type: string
+                    pattern: '^[0-9]+$'
+                  data:
+                    type: string
+                    contentMediaType: application/json
               example: |
                 event: progress
                 id: 1
@@ -358,7 +373,7 @@ components:
       required: [depot]
       properties:
         id:
-          type: string
+          type: [string, 'null']
           description: Unique among agents; defaults to the agent's index.
         depot:
           $ref: '#/components/schemas/Point'
@@ -368,42 +383,43 @@ components:
       required: [location]
       properties:
         id:
-          type: string
+          type: [string, 'null']
           description: Unique among tasks; defaults to the task's index.
         location:
           $ref: '#/components/schemas/Point'
     Options:
       type: object
+      description: Every field may be omitted or null for its default.
       additionalProperties: false
       properties:
         algorithm:
-          type: string
-          enum: [paper, fast]
+          type: [string, 'null']
+          enum: [paper, fast, null]
           default: fast
         neighbors:
-          type: integer
+          type: [integer, 'null']
           minimum: 1
           maximum: 1000
           default: 5
           description: How many nearest depots each task may migrate to.
         seed:
-          type: integer
+          type: [integer, 'null']
           minimum: 0
           maximum: 18446744073709551615
           default: 1
         time_limit_s:
-          type: number
+          type: [number, 'null']
           exclusiveMinimum: 0
           maximum: 1000000000
           description: Seconds; default and cap are server settings (30 s and 600 s by default).
         max_passes:
-          type: integer
+          type: [integer, 'null']
           minimum: 0
           maximum: 4294967295
     Distance:
       oneOf:
         - type: object
-          additionalProperties: false
+          description: Straight-line distances (the default).
           required: [type]
           properties:
             type:
@@ -439,9 +455,13 @@ components:
           items:
             $ref: '#/components/schemas/Task'
         options:
-          $ref: '#/components/schemas/Options'
+          anyOf:
+            - $ref: '#/components/schemas/Options'
+            - type: 'null'
         distance:
-          $ref: '#/components/schemas/Distance'
+          anyOf:
+            - $ref: '#/components/schemas/Distance'
+            - type: 'null'
     JobStatus:
       type: string
       enum: [queued, running, succeeded, failed, cancelled]

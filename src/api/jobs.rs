@@ -95,7 +95,7 @@ pub async fn list(
         )));
     }
     let cursor = match q.cursor.as_deref() {
-        None | Some("") => None,
+        None => None,
         Some(c) => Some(
             c.parse::<u64>()
                 .map_err(|_| ApiError::BadRequest(format!("invalid cursor {c:?}")))?,

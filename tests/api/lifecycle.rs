@@ -212,7 +212,7 @@ async fn jobs_are_listed_newest_first_a_page_at_a_time() {
         }
     }
     assert_eq!(seen, ids);
-    for bad in ["limit=0", "limit=101", "limit=x", "cursor=abc"] {
+    for bad in ["limit=0", "limit=101", "limit=x", "cursor=abc", "cursor="] {
         let res = app
             .client
             .get(app.url(&format!("/v1/jobs?{bad}")))
