@@ -322,7 +322,8 @@ paths:
           content:
             application/yaml:
               schema:
-                type: string
+                description: The OpenAPI 3.1 document itself (a YAML mapping).
+                type: object
               example: "openapi: 3.1.0\n..."
         default:
           $ref: '#/components/responses/Error'
@@ -441,6 +442,9 @@ components:
                   maximum: 1000000000000
     ProblemRequest:
       type: object
+      description: |
+        Rules beyond this schema, answered 422 with a pointer: agent ids unique, task ids
+        unique, and a `matrix` distance square with one row per node (agents, then tasks).
       additionalProperties: false
       required: [agents, tasks]
       properties:

@@ -78,6 +78,7 @@ pub fn decode(bytes: &[u8], max_agents: usize, max_tasks: usize) -> Result<Probl
         DecodeError::Syntax(s) => ApiError::MalformedJson(s),
         DecodeError::Invalid(p) => ApiError::from(p),
     })?;
+    check_shape(bytes)?;
     let mut too_big = Vec::new();
     if dto.agents.len() > max_agents {
         too_big.push(FieldProblem {
@@ -121,6 +122,71 @@ pub fn decode(bytes: &[u8], max_agents: usize, max_tasks: usize) -> Result<Probl
     Ok(ProblemJson(problem, options))
 }
 
+/// serde also reads a struct from a JSON array (`"options": [null, 5]`); the contract says
+/// objects, so a second, cheap pass refuses arrays where objects belong.
+fn check_shape(bytes: &[u8]) -> Result<(), ApiError> {
+    let mut de = serde_json::Deserializer::from_slice(bytes);
+    serde_path_to_error::deserialize::<_, Shape>(&mut de)
+        .map(|_| ())
+        .map_err(|e| {
+            let pointer: String = e
+                .path()
+                .iter()
+                .map(|seg| match seg {
+                    serde_path_to_error::Segment::Seq { index } => format!("/{index}"),
+                    serde_path_to_error::Segment::Map { key } => format!("/{key}"),
+                    _ => String::new(),
+                })
+                .collect();
+            ApiError::Invalid(vec![FieldProblem {
+                pointer,
+                message: "must be a JSON object".into(),
+            }])
+        })
+}
+
+#[derive(serde::Deserialize)]
+struct Shape {
+    #[serde(default)]
+    #[allow(dead_code)]
+    agents: Vec<ObjectOnly>,
+    #[serde(default)]
+    #[allow(dead_code)]
+    tasks: Vec<ObjectOnly>,
+    #[serde(default)]
+    #[allow(dead_code)]
+    options: Option<ObjectOnly>,
+    #[serde(default)]
+    #[allow(dead_code)]
+    distance: Option<ObjectOnly>,
+}
+
+/// Any JSON object, its content skipped; anything else is an error.
+struct ObjectOnly;
+
+impl<'de> serde::Deserialize<'de> for ObjectOnly {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<ObjectOnly, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = ObjectOnly;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a JSON object")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                mut m: A,
+            ) -> Result<ObjectOnly, A::Error> {
+                while m
+                    .next_entry::<serde::de::IgnoredAny, serde::de::IgnoredAny>()?
+                    .is_some()
+                {}
+                Ok(ObjectOnly)
+            }
+        }
+        d.deserialize_map(V)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -132,6 +198,19 @@ mod tests {
         assert!(is_json("application/problem+json"));
         assert!(!is_json("text/plain"));
         assert!(!is_json(""));
+    }
+
+    #[test]
+    fn arrays_are_refused_where_objects_belong() {
+        for (body, pointer) in [
+            (&br#"{"agents": [{"depot": [0, 0]}], "tasks": [{"location": [1, 1]}], "options": [null, null]}"#[..], "/options"),
+            (br#"{"agents": [[null, [0, 0]]], "tasks": [{"location": [1, 1]}]}"#, "/agents/0"),
+        ] {
+            match decode(body, 10, 10) {
+                Err(ApiError::Invalid(e)) => assert_eq!(e[0].pointer, pointer),
+                other => panic!("{other:?}"),
+            }
+        }
     }
 
     #[test]

@@ -45,3 +45,18 @@ fn the_solver_names_no_service_crate() {
         found.join("\n")
     );
 }
+
+#[test]
+fn the_jobs_module_does_not_use_axum() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("src/jobs");
+    let mut files = Vec::new();
+    rust_files(&root, &mut files);
+    for file in files {
+        let text = std::fs::read_to_string(&file).unwrap();
+        assert!(
+            !text.contains("axum::") && !text.contains("use axum"),
+            "{} uses axum",
+            file.display()
+        );
+    }
+}
