@@ -8,26 +8,37 @@ use serde_json::{json, Value};
 
 use crate::helpers::*;
 
+/// `max_cost` in a stream never rises (a rounding-sized wobble from recomputed costs aside).
+fn assert_never_rises(events: &Events) {
+    let costs: Vec<(&str, f64)> = events
+        .progress
+        .iter()
+        .map(|(_, p)| (p.phase.as_str(), p.max_cost))
+        .collect();
+    for w in costs.windows(2) {
+        assert!(
+            w[1].1 <= w[0].1 * (1.0 + 1e-12) + 1e-9,
+            "max_cost rose in the stream: {:?} -> {:?}",
+            w[0],
+            w[1]
+        );
+    }
+}
+
 #[tokio::test]
 async fn a_job_streams_to_done_and_its_solution_passes_the_checker() {
     let app = spawn_app().await;
     let p = problem(5, 400, 11);
     let id = app.submit(&body(&p, json!({"seed": 3}))).await;
     let events = app.events(&id, Some(0)).await;
-    let (done_id, job) = events.done.expect("a done event");
+    let (done_id, job) = events.done.clone().expect("a done event");
     assert_eq!(job.status, JobStatus::Succeeded);
     assert_eq!(events.after_done, 0);
     assert!(!events.progress.is_empty());
     let ids: Vec<u64> = events.progress.iter().map(|(i, _)| *i).collect();
     assert!(ids.windows(2).all(|w| w[0] < w[1]), "ids increase: {ids:?}");
     assert!(done_id > *ids.last().unwrap());
-    let costs: Vec<f64> = events.progress.iter().map(|(_, p)| p.max_cost).collect();
-    for w in costs.windows(2) {
-        assert!(
-            w[1] <= w[0] + 1e-9,
-            "max_cost rose in the stream: {costs:?}"
-        );
-    }
+    assert_never_rises(&events);
 
     let solution = app.solution(&id).await;
     assert_valid(&p, &solution);
@@ -111,6 +122,8 @@ async fn the_time_limit_is_capped_by_the_server_and_keeps_the_best() {
     let app = spawn_with(|c| c.max_time_limit_s = 0.5).await;
     let started = Instant::now();
     let id = app.submit(&big_body(json!({"time_limit_s": 1000}))).await;
+    let events = app.events(&id, Some(0)).await;
+    assert_never_rises(&events);
     let job = app.wait_final(&id).await;
     assert_eq!(job.status, JobStatus::Succeeded);
     assert!(started.elapsed() < Duration::from_secs(30));

@@ -72,3 +72,20 @@ async fn an_unknown_route_is_404_and_a_wrong_method_405() {
         (StatusCode::METHOD_NOT_ALLOWED, "application/problem+json")
     );
 }
+
+#[tokio::test]
+async fn every_response_carries_a_request_id() {
+    let server = Server::new(Config {
+        workers: Some(1),
+        ..Config::default()
+    });
+    let res = server
+        .router()
+        .oneshot(Request::get("/healthz").body(Body::empty()).unwrap())
+        .await
+        .unwrap();
+    server.jobs().abort();
+    assert_eq!(res.status(), 200);
+    let id = res.headers()["x-request-id"].to_str().unwrap();
+    assert!(uuid::Uuid::parse_str(id).is_ok(), "{id}");
+}

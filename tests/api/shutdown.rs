@@ -35,6 +35,17 @@ async fn sigterm_while_a_job_runs_ends_its_stream_and_exits_cleanly() {
         .strip_prefix("mtsp listening on ")
         .unwrap_or_else(|| panic!("unexpected first line {line:?}"))
         .to_string();
+    let health = Command::new(env!("CARGO_BIN_EXE_mtsp"))
+        .args(["healthcheck", "--url", &format!("{base}/healthz")])
+        .status()
+        .unwrap();
+    assert!(health.success(), "healthcheck against a live server");
+    let missing = Command::new(env!("CARGO_BIN_EXE_mtsp"))
+        .args(["healthcheck", "--url", &format!("{base}/nope")])
+        .stderr(Stdio::null())
+        .status()
+        .unwrap();
+    assert!(!missing.success(), "healthcheck fails on a 404");
     let client = reqwest::Client::new();
     let res = client
         .post(format!("{base}/v1/jobs"))
@@ -72,6 +83,18 @@ async fn sigterm_while_a_job_runs_ends_its_stream_and_exits_cleanly() {
         tokio::time::sleep(Duration::from_millis(20)).await;
     };
     assert!(status.success(), "exit status {status:?}");
+    let down = Command::new(env!("CARGO_BIN_EXE_mtsp"))
+        .args([
+            "healthcheck",
+            "--url",
+            &format!("{base}/healthz"),
+            "--timeout-s",
+            "1",
+        ])
+        .stderr(Stdio::null())
+        .status()
+        .unwrap();
+    assert!(!down.success(), "healthcheck fails once the server is gone");
     let events = tokio::time::timeout(Duration::from_secs(10), reader)
         .await
         .expect("the stream ended")
