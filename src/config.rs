@@ -20,6 +20,7 @@ pub const DEFAULT_SHUTDOWN_GRACE_S: u64 = 10;
 pub const DEFAULT_MAX_AGENTS: usize = 10_000;
 pub const DEFAULT_MAX_TASKS: usize = 1_000_000;
 pub const DEFAULT_REQUEST_TIMEOUT_S: u64 = 60;
+pub const DEFAULT_SSE_KEEP_ALIVE_S: u64 = 15;
 
 /// How log lines are written (to standard error).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum)]
@@ -71,6 +72,9 @@ pub struct Config {
     /// most half of it.
     #[arg(long, env = "MTSP_REQUEST_TIMEOUT_S", default_value_t = DEFAULT_REQUEST_TIMEOUT_S)]
     pub request_timeout_s: u64,
+    /// Seconds between keep-alive comments on an idle event stream.
+    #[arg(long, env = "MTSP_SSE_KEEP_ALIVE_S", default_value_t = DEFAULT_SSE_KEEP_ALIVE_S)]
+    pub sse_keep_alive_s: u64,
     /// `text` or `json`.
     #[arg(long, env = "MTSP_LOG_FORMAT", value_enum, default_value_t = LogFormat::Text)]
     pub log_format: LogFormat,
@@ -91,6 +95,7 @@ impl Default for Config {
             max_agents: DEFAULT_MAX_AGENTS,
             max_tasks: DEFAULT_MAX_TASKS,
             request_timeout_s: DEFAULT_REQUEST_TIMEOUT_S,
+            sse_keep_alive_s: DEFAULT_SSE_KEEP_ALIVE_S,
             log_format: LogFormat::Text,
         }
     }

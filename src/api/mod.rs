@@ -65,7 +65,7 @@ impl Limits {
             sync_max_tasks: c.sync_max_tasks,
             sync_time_limit: c.sync_time_limit(),
             request_timeout: c.request_timeout(),
-            keep_alive: Duration::from_secs(15),
+            keep_alive: Duration::from_secs(c.sse_keep_alive_s.max(1)),
         }
     }
 }

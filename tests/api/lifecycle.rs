@@ -303,3 +303,36 @@ async fn a_graceful_shutdown_cancels_running_jobs_and_ends_their_streams() {
     assert_eq!(events.done.unwrap().1.status, JobStatus::Cancelled);
     assert_eq!(jobs.running(), 0);
 }
+
+#[tokio::test]
+async fn a_stream_of_a_queued_job_gets_keep_alives() {
+    use futures::StreamExt;
+    let app = spawn_with(|c| {
+        c.workers = Some(1);
+        c.sse_keep_alive_s = 1;
+    })
+    .await;
+    let long = app.submit(&big_body(json!({}))).await;
+    app.wait_running(&long).await;
+    let queued = app.submit(&body(&problem(2, 10, 1), json!({}))).await;
+    let res = app
+        .client
+        .get(app.url(&format!("/v1/jobs/{queued}/events")))
+        .send()
+        .await
+        .unwrap();
+    let mut body = res.bytes_stream();
+    let mut seen = String::new();
+    let found = tokio::time::timeout(Duration::from_secs(10), async {
+        while let Some(chunk) = body.next().await {
+            seen.push_str(&String::from_utf8_lossy(&chunk.unwrap()));
+            if seen.contains(": keep-alive") {
+                return true;
+            }
+        }
+        false
+    })
+    .await;
+    assert_eq!(found, Ok(true), "got {seen:?}");
+    assert_eq!(app.job(&queued).await.status, JobStatus::Queued);
+}
