@@ -157,7 +157,7 @@ paths:
         `event: progress` events (data: a `Progress`), each with an increasing `id`, then
         one `event: done` (data: the final `Job`), and the stream ends. A new subscriber
         first gets the latest progress; with `Last-Event-ID` it gets the events after that
-        id that the job still holds (the last 1024). Keep-alive comments every 15 s.
+        id that the job still holds (the last 1024). Keep-alive comments while idle (every 15 s by default).
       parameters:
         - name: Last-Event-ID
           in: header
