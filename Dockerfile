@@ -16,11 +16,12 @@ ENV CARGO_PROFILE_RELEASE_DEBUG=0 \
 
 # 1. Dependencies only: a dummy crate with the real manifest and lockfile.
 COPY Cargo.toml Cargo.lock ./
-RUN mkdir -p src \
+RUN mkdir -p src benches \
  && echo 'fn main() {}' > src/main.rs \
  && touch src/lib.rs \
+ && echo 'fn main() {}' > benches/solve.rs \
  && cargo build --release --locked --bin mtsp \
- && rm -rf src target/release/mtsp target/release/deps/mtsp-* \
+ && rm -rf src benches target/release/mtsp target/release/deps/mtsp-* \
            target/release/deps/libmtsp-* target/release/.fingerprint/mtsp-*
 
 # 2. The real sources (the .dockerignore keeps target/ and .git out).

@@ -19,6 +19,9 @@ use crate::solver::{Agent, Algorithm, Matrix, Options, Task};
 /// The most candidate depots a task may have; more only slows the search.
 pub const MAX_NEIGHBORS: usize = 1000;
 
+/// The largest improvement budget in iterations: hours of work, far past any stall.
+pub const MAX_ITERATIONS: u64 = 1_000_000_000;
+
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ProblemDto {
@@ -59,6 +62,9 @@ pub struct OptionsDto {
     pub time_limit_s: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_passes: Option<u32>,
+    /// An iteration budget for the improvement phase (deterministic, unlike a time limit).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub iterations: Option<u64>,
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
@@ -71,7 +77,8 @@ pub enum AlgorithmDto {
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum DistanceDto {
-    Euclidean,
+    // A struct variant, so that `deny_unknown_fields` also holds for it.
+    Euclidean {},
     Matrix { matrix: Vec<Vec<f64>> },
 }
 
@@ -118,8 +125,8 @@ impl ProblemDto {
                 Options::default()
             }
         };
-        let distance = match self.distance.unwrap_or(DistanceDto::Euclidean) {
-            DistanceDto::Euclidean => Some(Distance::Euclidean),
+        let distance = match self.distance.unwrap_or(DistanceDto::Euclidean {}) {
+            DistanceDto::Euclidean {} => Some(Distance::Euclidean),
             DistanceDto::Matrix { matrix } => match Matrix::from_rows(matrix) {
                 Ok(m) => Some(Distance::Matrix(Arc::new(m))),
                 Err(mut e) => {
@@ -232,6 +239,16 @@ impl OptionsDto {
         }
         if let Some(p) = self.max_passes {
             o.max_passes = Some(p);
+        }
+        if let Some(i) = self.iterations {
+            if i == 0 || i > MAX_ITERATIONS {
+                errors.push(FieldError::new(
+                    at("iterations"),
+                    format!("must be between 1 and {MAX_ITERATIONS}"),
+                ));
+            } else {
+                o.iterations = Some(i);
+            }
         }
         if errors.is_empty() {
             Ok(o)
@@ -472,6 +489,15 @@ mod tests {
     fn matrix_size_is_checked_against_the_nodes() {
         let e = decode(r#"{"agents": [{"depot": [0, 0]}], "tasks": [{"location": [1, 1]}], "distance": {"type": "matrix", "matrix": [[0]]}}"#).unwrap_err();
         assert_eq!(pointers(e), vec!["/distance/matrix"]);
+    }
+
+    #[test]
+    fn unknown_fields_are_refused_everywhere() {
+        let e = decode(r#"{"agents": [{"depot": [0, 0]}], "tasks": [{"location": [1, 1]}], "distance": {"type": "euclidean", "x": 1}}"#).unwrap_err();
+        assert!(matches!(e, DecodeError::Invalid(_)));
+        let e = decode(r#"{"agents": [{"depot": [0, 0]}], "tasks": [{"location": [1, 1]}], "options": {"iterations": 0}}"#).unwrap_err();
+        assert_eq!(pointers(e), vec!["/options/iterations"]);
+        decode(r#"{"agents": [{"depot": [0, 0]}], "tasks": [{"location": [1, 1]}], "distance": {"type": "euclidean"}}"#).unwrap();
     }
 
     #[test]

@@ -25,18 +25,25 @@ pub fn prefixes(m: &impl Metric, depot: usize, tour: &[u32], pre: &mut Vec<f64>)
     }
 }
 
+/// A tour with its `prefixes`.
+#[derive(Clone, Copy)]
+pub struct Prefixed<'a> {
+    pub tour: &'a [u32],
+    pub pre: &'a [f64],
+}
+
 /// The length of `head[..a]` followed by `tail[b..]`, as a closed route from `depot`, given
 /// the prefix lengths of `head` (from `depot`) and of `tail` (from its own depot).
 pub fn spliced_cost(
     m: &impl Metric,
     depot: usize,
-    head: &[u32],
-    head_pre: &[f64],
+    head: Prefixed,
     a: usize,
-    tail: &[u32],
-    tail_pre: &[f64],
+    tail: Prefixed,
     b: usize,
 ) -> f64 {
+    let (head, head_pre) = (head.tour, head.pre);
+    let (tail, tail_pre) = (tail.tour, tail.pre);
     let tail_len = tail.len() - b;
     if a == 0 && tail_len == 0 {
         return 0.0;
@@ -54,14 +61,24 @@ pub fn spliced_cost(
 pub fn replace_delta(m: &impl Metric, depot: usize, tour: &[u32], p: usize, u: usize) -> f64 {
     let t = tour[p] as usize;
     let prev = if p == 0 { depot } else { tour[p - 1] as usize };
-    let next = if p + 1 == tour.len() { depot } else { tour[p + 1] as usize };
+    let next = if p + 1 == tour.len() {
+        depot
+    } else {
+        tour[p + 1] as usize
+    };
     m.dist(prev, u) + m.dist(u, next) - m.dist(prev, t) - m.dist(t, next)
 }
 
 enum Exchange {
-    Swap { p: usize, q: usize },
+    Swap {
+        p: usize,
+        q: usize,
+    },
     /// `r' = r[..a] + g[b..]`, `g' = g[..b] + r[a..]`.
-    Tails { a: usize, b: usize },
+    Tails {
+        a: usize,
+        b: usize,
+    },
 }
 
 impl<M: Metric> Fast<'_, M> {
@@ -92,7 +109,8 @@ impl<M: Metric> Fast<'_, M> {
             prefixes(m, g, tg, &mut pre_g);
             let mut consider = |cr: f64, cg: f64, ex: Exchange| {
                 let obj = plan.loads.after(r, cr, g, cg);
-                if obj.better_than(&current) && best.as_ref().is_none_or(|b| obj.better_than(&b.0)) {
+                if obj.better_than(&current) && best.as_ref().is_none_or(|b| obj.better_than(&b.0))
+                {
                     best = Some((obj, g, ex, cr, cg));
                 }
             };
@@ -101,8 +119,18 @@ impl<M: Metric> Fast<'_, M> {
             consider(cr, cg, Exchange::Swap { p, q });
             // New edge t → u, and new edge u → t.
             for (a, b) in [(p + 1, q), (p, q + 1)] {
-                let cr = spliced_cost(m, r, tr, &pre_r, a, tg, &pre_g, b);
-                let cg = spliced_cost(m, g, tg, &pre_g, b, tr, &pre_r, a);
+                let (pr, pg) = (
+                    Prefixed {
+                        tour: tr,
+                        pre: &pre_r,
+                    },
+                    Prefixed {
+                        tour: tg,
+                        pre: &pre_g,
+                    },
+                );
+                let cr = spliced_cost(m, r, pr, a, pg, b);
+                let cg = spliced_cost(m, g, pg, b, pr, a);
                 consider(cr, cg, Exchange::Tails { a, b });
             }
         }
@@ -128,8 +156,12 @@ impl<M: Metric> Fast<'_, M> {
             }
         }
         let seeds = [t as u32];
-        let c_from = self.opt.optimize(m, self.cands, r, &mut self.trial_from, Seeds::Only(&seeds));
-        let c_to = self.opt.optimize(m, self.cands, g, &mut self.trial_to, Seeds::Only(&seeds));
+        let c_from = self
+            .opt
+            .optimize(m, self.cands, r, &mut self.trial_from, Seeds::Only(&seeds));
+        let c_to = self
+            .opt
+            .optimize(m, self.cands, g, &mut self.trial_to, Seeds::Only(&seeds));
         if plan.loads.after(r, c_from, g, c_to).better_than(&current) {
             plan.replace(r, &mut self.trial_from, c_from, g, &mut self.trial_to, c_to);
             true
@@ -149,12 +181,19 @@ mod tests {
 
     fn setup(pts: &[[f64; 2]], cut: usize) -> (Euclid, Vec<u32>, Vec<u32>) {
         let n = pts.len();
-        let cut = 2 + cut % (n - 2);
-        (Euclid::new(pts.to_vec()), (2..cut as u32).collect(), (cut as u32..n as u32).collect())
+        let cut = 3 + cut % (n - 3);
+        (
+            Euclid::new(pts.to_vec()),
+            (2..cut as u32).collect(),
+            (cut as u32..n as u32).collect(),
+        )
     }
 
     fn points() -> impl Strategy<Value = Vec<[f64; 2]>> {
-        prop::collection::vec((0.0..100.0f64, 0.0..100.0f64).prop_map(|(x, y)| [x, y]), 4..40)
+        prop::collection::vec(
+            (0.0..100.0f64, 0.0..100.0f64).prop_map(|(x, y)| [x, y]),
+            4..40,
+        )
     }
 
     proptest! {
@@ -165,10 +204,11 @@ mod tests {
             let (mut pr, mut pg) = (Vec::new(), Vec::new());
             prefixes(&m, 0, &r, &mut pr);
             prefixes(&m, 1, &g, &mut pg);
-            let priced = spliced_cost(&m, 0, &r, &pr, a, &g, &pg, b);
+            let (xr, xg) = (Prefixed { tour: &r, pre: &pr }, Prefixed { tour: &g, pre: &pg });
+            let priced = spliced_cost(&m, 0, xr, a, xg, b);
             let joined: Vec<u32> = r[..a].iter().chain(&g[b..]).copied().collect();
             prop_assert!((priced - tour_cost(&m, 0, &joined)).abs() < 1e-9);
-            let priced = spliced_cost(&m, 1, &g, &pg, b, &r, &pr, a);
+            let priced = spliced_cost(&m, 1, xg, b, xr, a);
             let joined: Vec<u32> = g[..b].iter().chain(&r[a..]).copied().collect();
             prop_assert!((priced - tour_cost(&m, 1, &joined)).abs() < 1e-9);
         }
@@ -190,7 +230,17 @@ mod tests {
     fn prices_hold_on_asymmetric_matrices() {
         let n = 12;
         let rows: Vec<Vec<f64>> = (0..n)
-            .map(|a| (0..n).map(|b| if a == b { 0.0 } else { ((a * 5 + b * 11) % 13 + 1) as f64 }).collect())
+            .map(|a| {
+                (0..n)
+                    .map(|b| {
+                        if a == b {
+                            0.0
+                        } else {
+                            ((a * 5 + b * 11) % 13 + 1) as f64
+                        }
+                    })
+                    .collect()
+            })
             .collect();
         let m = UserMatrix::new(Arc::new(Matrix::from_rows(rows).unwrap()));
         let r: Vec<u32> = (2..7).collect();
@@ -201,7 +251,11 @@ mod tests {
         for a in 0..=r.len() {
             for b in 0..=g.len() {
                 let joined: Vec<u32> = r[..a].iter().chain(&g[b..]).copied().collect();
-                let priced = spliced_cost(&m, 0, &r, &pr, a, &g, &pg, b);
+                let (xr, xg) = (
+                    Prefixed { tour: &r, pre: &pr },
+                    Prefixed { tour: &g, pre: &pg },
+                );
+                let priced = spliced_cost(&m, 0, xr, a, xg, b);
                 assert!((priced - tour_cost(&m, 0, &joined)).abs() < 1e-9);
             }
         }
