@@ -2,24 +2,32 @@
 //!
 //! The full tables (peak memory, instance suites, the improvement phase) come from
 //! `mtsp bench SUITE`, which runs every case in its own process; this harness is the quick
-//! in-process check of solve times. Under `cargo test --all-targets` it only checks it runs.
+//! in-process check of solve times. Under `cargo test --all-targets` it solves the smallest case
+//! once and checks the solution, quietly.
 
 use std::time::Instant;
 
 use mtsp::instances::generate::{generate, Layout};
+use mtsp::solver::check::check;
 use mtsp::solver::progress::StopSignal;
 use mtsp::solver::{solve, Algorithm, Options, Silent};
 
 fn main() {
-    let benchmarking = std::env::args().any(|a| a == "--bench");
-    let sizes: &[(usize, usize)] = if benchmarking {
-        &[(5, 20), (10, 50), (100, 500), (1000, 5000)]
-    } else {
-        &[(5, 20)]
-    };
+    if !std::env::args().any(|a| a == "--bench") {
+        let problem = generate(Layout::Uniform, 5, 20, 20.0, 1);
+        let s = solve(
+            &problem,
+            &Options::default(),
+            &mut Silent,
+            &StopSignal::new(),
+        );
+        assert!(check(&problem, &s).is_empty(), "{:?}", check(&problem, &s));
+        return;
+    }
+    let sizes = [(5, 20), (10, 50), (100, 500), (1000, 5000)];
     println!("| agents × tasks | algorithm | median max_cost | median time (s) |");
     println!("|---|---|---|---|");
-    for &(k, n) in sizes {
+    for (k, n) in sizes {
         for algorithm in [Algorithm::Paper, Algorithm::Fast] {
             let mut runs: Vec<(f64, f64)> = (1..=3)
                 .map(|seed| {
