@@ -1,7 +1,8 @@
 //! Inter-route exchanges for the `fast` passes, tried when relocating a task gains nothing:
-//! swapping two tasks of different routes, and 2-opt* (exchanging the tails of two routes, each
-//! tail then returning to its new agent's depot). Both are priced exactly from prefix lengths;
-//! both draw partners from the task's nearest tasks.
+//! cross-exchange (swapping a string of 1–3 tasks of one route with a string of 1–3 tasks of
+//! another; 1 and 1 is the plain swap), and 2-opt* (exchanging the tails of two routes, each tail
+//! then returning to its new agent's depot). All are priced exactly in O(string) or from prefix
+//! lengths; all draw partners from the task's nearest tasks.
 
 use super::fast::Fast;
 use super::Plan;
@@ -11,6 +12,9 @@ use crate::solver::tour_opt::Seeds;
 
 /// How many of a task's nearest tasks (in other routes) are tried as exchange partners.
 const PARTNERS: usize = 6;
+
+/// The longest string a cross-exchange moves.
+const CROSS_MAX: usize = 3;
 
 /// Path lengths from the depot: `pre[i]` is the length of depot → `tour[0]` … `tour[i - 1]`.
 pub fn prefixes(m: &impl Metric, depot: usize, tour: &[u32], pre: &mut Vec<f64>) {
@@ -57,28 +61,47 @@ pub fn spliced_cost(
     head_pre[a] + m.dist(head_end, start) + inner + m.dist(end, depot)
 }
 
-/// The change in length when `tour[p]` is replaced by `u`.
-pub fn replace_delta(m: &impl Metric, depot: usize, tour: &[u32], p: usize, u: usize) -> f64 {
-    let t = tour[p] as usize;
+/// The length of the path through `s` in order.
+fn inner(m: &impl Metric, s: &[u32]) -> f64 {
+    s.windows(2)
+        .map(|w| m.dist(w[0] as usize, w[1] as usize))
+        .sum()
+}
+
+/// The change in length when the string `tour[p..p + len]` is replaced by `other`.
+pub fn replace_delta(
+    m: &impl Metric,
+    depot: usize,
+    tour: &[u32],
+    p: usize,
+    len: usize,
+    other: &[u32],
+) -> f64 {
+    let out = &tour[p..p + len];
     let prev = if p == 0 { depot } else { tour[p - 1] as usize };
-    let next = if p + 1 == tour.len() {
+    let next = if p + len == tour.len() {
         depot
     } else {
-        tour[p + 1] as usize
+        tour[p + len] as usize
     };
-    m.dist(prev, u) + m.dist(u, next) - m.dist(prev, t) - m.dist(t, next)
+    let (of, ol) = (other[0] as usize, other[other.len() - 1] as usize);
+    let (sf, sl) = (out[0] as usize, out[len - 1] as usize);
+    m.dist(prev, of) + inner(m, other) + m.dist(ol, next)
+        - m.dist(prev, sf)
+        - inner(m, out)
+        - m.dist(sl, next)
 }
 
 enum Exchange {
-    Swap {
+    /// `r[p..p + a]` and `g[q..q + b]` trade places.
+    Cross {
         p: usize,
-        q: usize,
-    },
-    /// `r' = r[..a] + g[b..]`, `g' = g[..b] + r[a..]`.
-    Tails {
         a: usize,
+        q: usize,
         b: usize,
     },
+    /// `r' = r[..a] + g[b..]`, `g' = g[..b] + r[a..]`.
+    Tails { a: usize, b: usize },
 }
 
 impl<M: Metric> Fast<'_, M> {
@@ -114,9 +137,14 @@ impl<M: Metric> Fast<'_, M> {
                     best = Some((obj, g, ex, cr, cg));
                 }
             };
-            let cr = plan.loads.cost(r) + replace_delta(m, r, tr, p, u);
-            let cg = plan.loads.cost(g) + replace_delta(m, g, tg, q, t);
-            consider(cr, cg, Exchange::Swap { p, q });
+            for a in 1..=CROSS_MAX.min(tr.len() - p) {
+                for b in 1..=CROSS_MAX.min(tg.len() - q) {
+                    let (sr, sg) = (&tr[p..p + a], &tg[q..q + b]);
+                    let cr = plan.loads.cost(r) + replace_delta(m, r, tr, p, a, sg);
+                    let cg = plan.loads.cost(g) + replace_delta(m, g, tg, q, b, sr);
+                    consider(cr, cg, Exchange::Cross { p, a, q, b });
+                }
+            }
             // New edge t → u, and new edge u → t.
             for (a, b) in [(p + 1, q), (p, q + 1)] {
                 let (pr, pg) = (
@@ -143,10 +171,13 @@ impl<M: Metric> Fast<'_, M> {
         self.trial_to.clear();
         let (tr, tg) = (&plan.tours[r], &plan.tours[g]);
         match ex {
-            Exchange::Swap { p, q } => {
-                self.trial_from.extend_from_slice(tr);
-                self.trial_to.extend_from_slice(tg);
-                std::mem::swap(&mut self.trial_from[p], &mut self.trial_to[q]);
+            Exchange::Cross { p, a, q, b } => {
+                self.trial_from.extend_from_slice(&tr[..p]);
+                self.trial_from.extend_from_slice(&tg[q..q + b]);
+                self.trial_from.extend_from_slice(&tr[p + a..]);
+                self.trial_to.extend_from_slice(&tg[..q]);
+                self.trial_to.extend_from_slice(&tr[p..p + a]);
+                self.trial_to.extend_from_slice(&tg[q + b..]);
             }
             Exchange::Tails { a, b } => {
                 self.trial_from.extend_from_slice(&tr[..a]);
@@ -214,13 +245,16 @@ mod tests {
         }
 
         #[test]
-        fn the_swap_price_equals_the_recomputed_cost(pts in points(), cut in 0usize..100, p in 0usize..100, q in 0usize..100) {
+        fn the_cross_exchange_price_equals_the_recomputed_cost(
+            pts in points(), cut in 0usize..100, p in 0usize..100, q in 0usize..100, a in 1usize..4, b in 1usize..4,
+        ) {
             let (m, r, g) = setup(&pts, cut);
             let (p, q) = (p % r.len(), q % g.len());
-            let (mut r2, mut g2) = (r.clone(), g.clone());
-            std::mem::swap(&mut r2[p], &mut g2[q]);
-            let dr = replace_delta(&m, 0, &r, p, g[q] as usize);
-            let dg = replace_delta(&m, 1, &g, q, r[p] as usize);
+            let (a, b) = (a.min(r.len() - p), b.min(g.len() - q));
+            let r2: Vec<u32> = r[..p].iter().chain(&g[q..q + b]).chain(&r[p + a..]).copied().collect();
+            let g2: Vec<u32> = g[..q].iter().chain(&r[p..p + a]).chain(&g[q + b..]).copied().collect();
+            let dr = replace_delta(&m, 0, &r, p, a, &g[q..q + b]);
+            let dg = replace_delta(&m, 1, &g, q, b, &r[p..p + a]);
             prop_assert!((tour_cost(&m, 0, &r2) - tour_cost(&m, 0, &r) - dr).abs() < 1e-9);
             prop_assert!((tour_cost(&m, 1, &g2) - tour_cost(&m, 1, &g) - dg).abs() < 1e-9);
         }
