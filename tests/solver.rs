@@ -165,6 +165,24 @@ fn a_stop_requested_mid_run_returns_a_valid_best_so_far_quickly() {
 }
 
 #[test]
+fn a_stop_while_paper_routes_long_clusters_is_prompt() {
+    // 10 agents × 6000 tasks: each first 2-opt runs for many seconds if nothing stops it.
+    let problem = generate(Layout::Uniform, 10, 6000, 100.0, 3);
+    let stop = StopSignal::new();
+    let trigger = stop.clone();
+    let requested = std::thread::spawn(move || {
+        std::thread::sleep(Duration::from_millis(300));
+        trigger.stop();
+        Instant::now()
+    });
+    let s = solve(&problem, &options(Algorithm::Paper, 1), &mut Silent, &stop);
+    let waited = requested.join().unwrap().elapsed();
+    assert_eq!(s.stop_reason, StopReason::Cancelled);
+    assert!(check(&problem, &s).is_empty());
+    assert!(waited < Duration::from_millis(1500), "took {waited:?}");
+}
+
+#[test]
 fn a_stop_during_the_improvement_phase_ends_it_promptly_with_a_valid_solution() {
     let problem = generate(Layout::Uniform, 20, 400, 100.0, 2);
     let stop = StopSignal::new();

@@ -157,18 +157,20 @@ fn run(
 
     let (plan, passes, stopped) = match options.algorithm {
         Algorithm::Paper => {
+            let halt = watch.halter();
             let costs: Vec<f64> = tours
                 .par_iter_mut()
                 .enumerate()
-                .map(|(g, tour)| route::two_opt(m, g, tour))
+                .map(|(g, tour)| route::two_opt_until(m, g, tour, &halt))
                 .collect();
             let mut plan = Plan::new(tours, costs, k + n);
             watch.milestone(Phase::Construct, 0, &plan.loads);
             let (passes, stopped) =
                 search::paper::run(m, &cands, &mut plan, k, &mut rng, &mut watch);
             if stopped.is_none() {
+                let halt = watch.halter();
                 for g in 0..k {
-                    let c = route::two_opt(m, g, &mut plan.tours[g]);
+                    let c = route::two_opt_until(m, g, &mut plan.tours[g], &halt);
                     plan.loads.set(g, c);
                 }
             }

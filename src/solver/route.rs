@@ -60,12 +60,26 @@ pub(crate) fn noise(cost: f64) -> f64 {
 /// The paper's 2-opt: tries every pair of edges, applies the first that shortens the tour, and
 /// repeats until none does. Returns the tour's cost. O(len²) per sweep.
 pub fn two_opt(m: &impl Metric, depot: usize, tour: &mut [u32]) -> f64 {
+    two_opt_until(m, depot, tour, &|| false)
+}
+
+/// `two_opt` that gives up, leaving a valid (shorter or equal) tour, as soon as `halt` says so;
+/// `halt` is asked once per O(len) stretch of work, so long tours still stop promptly.
+pub fn two_opt_until(
+    m: &impl Metric,
+    depot: usize,
+    tour: &mut [u32],
+    halt: &dyn Fn() -> bool,
+) -> f64 {
     let n = tour.len();
     let eps = noise(tour_cost(m, depot, tour));
     let mut improved = true;
     while improved {
         improved = false;
         for p in 0..n.saturating_sub(1) {
+            if halt() {
+                return tour_cost(m, depot, tour);
+            }
             let xp = at(tour, depot, p);
             let xp1 = at(tour, depot, p + 1);
             for q in p + 2..=n {

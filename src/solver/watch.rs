@@ -57,6 +57,13 @@ impl<'a> Watch<'a> {
         self.deadline
     }
 
+    /// Whether a stop request or the deadline has come, without recording it: for loops deep
+    /// inside one move that must give up promptly.
+    pub fn halter(&self) -> impl Fn() -> bool + Sync + 'a {
+        let (stop, deadline) = (self.stop, self.deadline);
+        move || stop.is_stopped() || deadline.is_some_and(|d| Instant::now() >= d)
+    }
+
     /// Why the solve must stop now, if it must: a stop request or the deadline.
     pub fn poll(&mut self) -> Option<StopReason> {
         if self.stopped.is_none() {

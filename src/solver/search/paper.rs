@@ -13,7 +13,7 @@ use super::Plan;
 use crate::solver::distance::Metric;
 use crate::solver::neighbors::Candidates;
 use crate::solver::progress::{Phase, StopReason};
-use crate::solver::route::two_opt;
+use crate::solver::route::two_opt_until;
 use crate::solver::watch::Watch;
 
 /// Runs passes until one accepts nothing or the watch stops it; returns the passes completed.
@@ -29,6 +29,7 @@ pub fn run(
     let mut order: Vec<u32> = (agents..agents + tasks).map(|t| t as u32).collect();
     let mut without = Vec::new();
     let mut with = Vec::new();
+    let halt = watch.halter();
     let mut pass = 0;
     loop {
         if watch.passes_exhausted(pass) {
@@ -49,11 +50,11 @@ pub fn run(
                 }
                 without.clear();
                 without.extend(plan.tours[cur].iter().copied().filter(|&u| u != t));
-                let cost_cur = two_opt(m, cur, &mut without);
+                let cost_cur = two_opt_until(m, cur, &mut without, &halt);
                 with.clear();
                 with.extend_from_slice(&plan.tours[g]);
                 with.push(t);
-                let cost_g = two_opt(m, g, &mut with);
+                let cost_g = two_opt_until(m, g, &mut with, &halt);
                 let proposed = plan.loads.after(cur, cost_cur, g, cost_g);
                 if proposed.better_than(&plan.loads.objective()) {
                     plan.replace(cur, &mut without, cost_cur, g, &mut with, cost_g);
