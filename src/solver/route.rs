@@ -51,6 +51,26 @@ pub(crate) fn reversal_extra(
     extra
 }
 
+/// The change in length from the 2-opt move that reverses extended positions `p + 1..=q`, if
+/// it shortens the tour by more than `eps`.
+#[inline]
+pub(crate) fn two_opt_gain(
+    m: &impl Metric,
+    tour: &[u32],
+    depot: usize,
+    p: usize,
+    q: usize,
+    eps: f64,
+) -> Option<f64> {
+    let (xp, xp1) = (at(tour, depot, p), at(tour, depot, p + 1));
+    let (xq, xq1) = (at(tour, depot, q), at(tour, depot, q + 1));
+    let mut delta = m.dist(xp, xq) + m.dist(xp1, xq1) - m.dist(xp, xp1) - m.dist(xq, xq1);
+    if delta < -eps {
+        delta += reversal_extra(m, tour, depot, p + 1, q);
+    }
+    (delta < -eps).then_some(delta)
+}
+
 /// The gain below which a move is rounding noise, for a tour of about `cost`.
 #[inline]
 pub(crate) fn noise(cost: f64) -> f64 {
@@ -80,17 +100,8 @@ pub fn two_opt_until(
             if halt() {
                 return tour_cost(m, depot, tour);
             }
-            let xp = at(tour, depot, p);
-            let xp1 = at(tour, depot, p + 1);
             for q in p + 2..=n {
-                let xq = at(tour, depot, q);
-                let xq1 = at(tour, depot, q + 1);
-                let mut delta =
-                    m.dist(xp, xq) + m.dist(xp1, xq1) - m.dist(xp, xp1) - m.dist(xq, xq1);
-                if delta < -eps {
-                    delta += reversal_extra(m, tour, depot, p + 1, q);
-                }
-                if delta < -eps {
+                if two_opt_gain(m, tour, depot, p, q, eps).is_some() {
                     tour[p..q].reverse();
                     improved = true;
                     break;

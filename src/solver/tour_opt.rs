@@ -6,7 +6,7 @@ use std::collections::VecDeque;
 
 use super::distance::Metric;
 use super::neighbors::Candidates;
-use super::route::{at, noise, reversal_extra, solve_exact, tour_cost, EXACT_MAX};
+use super::route::{at, noise, reversal_extra, solve_exact, tour_cost, two_opt_gain, EXACT_MAX};
 
 /// Tours up to this length try every other tour node as a move partner, not only the listed
 /// nearest tasks: complete neighbourhoods while they are cheap.
@@ -149,14 +149,9 @@ impl TourOpt {
                 if q < p + 2 || q > n {
                     continue;
                 }
-                let (xp, xp1) = (at(tour, depot, p), at(tour, depot, p + 1));
-                let (xq, xq1) = (at(tour, depot, q), at(tour, depot, q + 1));
-                let mut delta =
-                    m.dist(xp, xq) + m.dist(xp1, xq1) - m.dist(xp, xp1) - m.dist(xq, xq1);
-                if delta < -eps {
-                    delta += reversal_extra(m, tour, depot, p + 1, q);
-                }
-                if delta < -eps {
+                if two_opt_gain(m, tour, depot, p, q, eps).is_some() {
+                    let (xp, xp1) = (at(tour, depot, p), at(tour, depot, p + 1));
+                    let (xq, xq1) = (at(tour, depot, q), at(tour, depot, q + 1));
                     tour[p..q].reverse();
                     for e in p + 1..=q {
                         self.pos[tour[e - 1] as usize] = e as u32;

@@ -13,7 +13,7 @@
 use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
 
-use super::Plan;
+use super::{close_pass, Plan};
 use crate::solver::distance::Metric;
 use crate::solver::neighbors::Candidates;
 use crate::solver::objective::Objective;
@@ -88,13 +88,8 @@ impl<'a, M: Metric> Fast<'a, M> {
                 }
             }
             pass += 1;
-            watch.moves += moved;
-            plan.loads.resum();
-            if let Some(reason) = watch.milestone(Phase::Search, pass, &plan.loads) {
-                return (pass, Some(reason));
-            }
-            if moved == 0 {
-                return (pass, None);
+            if let Some(end) = close_pass(watch, plan, pass, moved) {
+                return (pass, end);
             }
         }
     }

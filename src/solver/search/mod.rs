@@ -9,6 +9,24 @@ pub mod fast;
 pub mod paper;
 
 use super::objective::Loads;
+use super::progress::{Phase, StopReason};
+use super::watch::Watch;
+
+/// Ends pass number `pass` (counted from 1) that accepted `moved` moves: reports it and says
+/// whether the pass loop ends, and why (`None` inside: it converged).
+pub fn close_pass(
+    watch: &mut Watch,
+    plan: &mut Plan,
+    pass: u32,
+    moved: u64,
+) -> Option<Option<StopReason>> {
+    watch.moves += moved;
+    plan.loads.resum();
+    if let Some(reason) = watch.milestone(Phase::Search, pass, &plan.loads) {
+        return Some(Some(reason));
+    }
+    (moved == 0).then_some(None)
+}
 
 /// Every agent's tour, its exact cost, and where each task sits.
 pub struct Plan {

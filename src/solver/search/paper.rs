@@ -9,7 +9,7 @@
 use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
 
-use super::Plan;
+use super::{close_pass, Plan};
 use crate::solver::distance::Metric;
 use crate::solver::neighbors::Candidates;
 use crate::solver::progress::{Phase, StopReason};
@@ -63,13 +63,8 @@ pub fn run(
             }
         }
         pass += 1;
-        watch.moves += moved;
-        plan.loads.resum();
-        if let Some(reason) = watch.milestone(Phase::Search, pass, &plan.loads) {
-            return (pass, Some(reason));
-        }
-        if moved == 0 {
-            return (pass, None);
+        if let Some(end) = close_pass(watch, plan, pass, moved) {
+            return (pass, end);
         }
     }
 }
