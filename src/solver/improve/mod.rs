@@ -283,7 +283,14 @@ pub fn improve<M: Metric>(
         }
         let best_loads = Loads::new(best.1.clone());
         watch.moves = moves_before + workers.iter().map(|w| w.accepted).sum::<u64>();
-        if let Some(reason) = watch.milestone(Phase::Improve, epoch, &best_loads) {
+        // A new best is a point of the curve; otherwise report at the usual pace only, since
+        // epochs of a small problem take microseconds.
+        let stop = if last_better == epoch {
+            watch.milestone(Phase::Improve, epoch, &best_loads)
+        } else {
+            watch.tick(Phase::Improve, epoch, &best_loads)
+        };
+        if let Some(reason) = stop {
             break Some(reason);
         }
         if epoch - last_better >= STALL_EPOCHS.max(epoch / 2) {
