@@ -40,6 +40,8 @@ paths:
                 $ref: '#/components/examples/SmallProblem'
               matrix:
                 $ref: '#/components/examples/MatrixProblem'
+              geographic:
+                $ref: '#/components/examples/GeographicProblem'
       responses:
         '202':
           description: Accepted; the job is queued.
@@ -438,6 +440,16 @@ components:
             type:
               const: euclidean
         - type: object
+          description: >-
+            Coordinates are [longitude, latitude] in degrees (the GeoJSON order), longitude in
+            [-180, 180] and latitude in [-90, 90] (else 422 naming the element); distances and
+            costs are great-circle metres (haversine, mean Earth radius 6371008.8 m).
+          additionalProperties: false
+          required: [type]
+          properties:
+            type:
+              const: geographic
+        - type: object
           additionalProperties: false
           required: [type, matrix]
           properties:
@@ -781,6 +793,25 @@ components:
             - [0, 1, 1]
             - [1, 0, 2]
             - [1, 2, 0]
+    GeographicProblem:
+      summary: Two couriers in Paris and London, longitude first; costs come back in metres.
+      value:
+        agents:
+          - id: paris
+            depot: [2.3522, 48.8566]
+          - id: london
+            depot: [-0.1276, 51.5072]
+        tasks:
+          - id: lille
+            location: [3.0573, 50.6292]
+          - id: calais
+            location: [1.8587, 50.9513]
+          - id: reading
+            location: [-0.9781, 51.4543]
+        options:
+          time_limit_s: 2
+        distance:
+          type: geographic
     QueuedJob:
       value:
         id: 0b9e4c9e-7d5a-4a4e-9a53-2f0f1b2c3d4e

@@ -77,8 +77,9 @@ pub enum AlgorithmDto {
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum DistanceDto {
-    // A struct variant, so that `deny_unknown_fields` also holds for it.
+    // Struct variants, so that `deny_unknown_fields` also holds for them.
     Euclidean {},
+    Geographic {},
     Matrix { matrix: Vec<Vec<f64>> },
 }
 
@@ -127,6 +128,7 @@ impl ProblemDto {
         };
         let distance = match self.distance.unwrap_or(DistanceDto::Euclidean {}) {
             DistanceDto::Euclidean {} => Some(Distance::Euclidean),
+            DistanceDto::Geographic {} => Some(Distance::Geographic),
             DistanceDto::Matrix { matrix } => match Matrix::from_rows(matrix) {
                 Ok(m) => Some(Distance::Matrix(Arc::new(m))),
                 Err(mut e) => {
@@ -193,6 +195,7 @@ impl ProblemDto {
             options,
             distance: match problem.distance() {
                 Distance::Euclidean => None,
+                Distance::Geographic => Some(DistanceDto::Geographic {}),
                 Distance::Matrix(m) => Some(DistanceDto::Matrix {
                     matrix: (0..m.size())
                         .map(|a| (0..m.size()).map(|b| m.get(a, b)).collect())
@@ -498,6 +501,14 @@ mod tests {
         let e = decode(r#"{"agents": [{"depot": [0, 0]}], "tasks": [{"location": [1, 1]}], "options": {"iterations": 0}}"#).unwrap_err();
         assert_eq!(pointers(e), vec!["/options/iterations"]);
         decode(r#"{"agents": [{"depot": [0, 0]}], "tasks": [{"location": [1, 1]}], "distance": {"type": "euclidean"}}"#).unwrap();
+    }
+
+    #[test]
+    fn geographic_problems_decode_and_out_of_range_points_are_named() {
+        let (p, _) = decode(r#"{"agents": [{"depot": [2.35, 48.85]}], "tasks": [{"location": [-0.12, 51.5]}], "distance": {"type": "geographic"}}"#).unwrap();
+        assert_eq!(*p.distance(), Distance::Geographic);
+        let e = decode(r#"{"agents": [{"depot": [2.35, 48.85]}], "tasks": [{"location": [1, 1]}, {"location": [181, 0]}], "distance": {"type": "geographic"}}"#).unwrap_err();
+        assert_eq!(pointers(e), vec!["/tasks/1/location"]);
     }
 
     #[test]

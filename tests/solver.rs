@@ -119,6 +119,50 @@ fn asymmetric_matrix_problems_solve_validly() {
 }
 
 #[test]
+fn geographic_problems_solve_and_the_checker_recomputes_their_metres() {
+    // Depots and tasks around the antimeridian (Fiji, Samoa, Tonga): longitudes near ±180.
+    let mut agents = Vec::new();
+    for (i, lon) in [178.4, -171.8, -175.2].iter().enumerate() {
+        agents.push(Agent {
+            id: format!("a{i}"),
+            depot: [*lon, -15.0 - i as f64],
+        });
+    }
+    let tasks: Vec<Task> = (0..120)
+        .map(|i| {
+            let f = i as f64;
+            let lon = 176.0 + (f * 7.3) % 14.0; // 176 .. 190, wrapped below
+            let lon = if lon > 180.0 { lon - 360.0 } else { lon };
+            Task {
+                id: format!("t{i}"),
+                location: [lon, -12.0 - (f * 3.7) % 10.0],
+            }
+        })
+        .collect();
+    let problem = Problem::new(agents, tasks, Distance::Geographic).unwrap();
+    for algorithm in [Algorithm::Paper, Algorithm::Fast] {
+        let s = run(
+            &problem,
+            &Options {
+                iterations: Some(2000),
+                ..options(algorithm, 2)
+            },
+        );
+        assert!(check(&problem, &s).is_empty(), "{:?}", check(&problem, &s));
+        // Metres: a few thousand kilometres at most over this patch of ocean.
+        assert!(
+            s.max_cost > 100_000.0 && s.max_cost < 20_000_000.0,
+            "{}",
+            s.max_cost
+        );
+        let lb = s
+            .lower_bound
+            .expect("great circles obey the triangle inequality");
+        assert!(s.max_cost >= lb * (1.0 - 1e-12));
+    }
+}
+
+#[test]
 fn fewer_tasks_than_agents_leaves_the_rest_idle() {
     let problem = generate(Layout::Uniform, 10, 3, 100.0, 5);
     let s = run(&problem, &options(Algorithm::Fast, 1));

@@ -74,20 +74,21 @@ fn closed_walk_length(problem: &Problem, agent: usize, tasks: &[usize]) -> f64 {
         return 0.0;
     }
     let k = problem.agents().len();
+    let p = |i: usize| {
+        if i < k {
+            problem.agents()[i].depot
+        } else {
+            problem.tasks()[i - k].location
+        }
+    };
     let hop = |a: usize, b: usize| -> f64 {
         match problem.distance() {
             Distance::Matrix(m) => m.get(a, b),
             Distance::Euclidean => {
-                let p = |i: usize| {
-                    if i < k {
-                        problem.agents()[i].depot
-                    } else {
-                        problem.tasks()[i - k].location
-                    }
-                };
                 let (pa, pb) = (p(a), p(b));
                 (pa[0] - pb[0]).hypot(pa[1] - pb[1])
             }
+            Distance::Geographic => great_circle(p(a), p(b)),
         }
     };
     let mut length = 0.0;
@@ -97,6 +98,17 @@ fn closed_walk_length(problem: &Problem, agent: usize, tasks: &[usize]) -> f64 {
         at = k + t;
     }
     length + hop(at, agent)
+}
+
+/// The haversine distance in metres between `[longitude, latitude]` points in degrees, on the
+/// IUGG mean-radius sphere, written out here rather than shared with the search.
+fn great_circle(a: [f64; 2], b: [f64; 2]) -> f64 {
+    const R: f64 = 6_371_008.8;
+    let (la1, la2) = (a[1].to_radians(), b[1].to_radians());
+    let dlat = la2 - la1;
+    let dlon = (b[0] - a[0]).to_radians();
+    let h = (dlat / 2.0).sin().powi(2) + la1.cos() * la2.cos() * (dlon / 2.0).sin().powi(2);
+    2.0 * R * h.min(1.0).sqrt().asin()
 }
 
 fn close(a: f64, b: f64) -> bool {

@@ -16,6 +16,9 @@ pub enum Distance {
     /// The caller's own distances (road networks, say), depots first, then tasks. May be
     /// asymmetric: entry `[a][b]` is the cost of travelling from `a` to `b`.
     Matrix(Arc<Matrix>),
+    /// Coordinates are `[longitude, latitude]` in degrees (the GeoJSON order); distances are
+    /// great-circle metres on a sphere of the Earth's mean radius.
+    Geographic,
 }
 
 /// A square table of distances, stored row-major.
@@ -77,7 +80,7 @@ impl Distance {
     /// Checks that this definition covers exactly `nodes` nodes.
     pub fn validate(&self, nodes: usize) -> Result<(), Vec<FieldError>> {
         match self {
-            Distance::Euclidean => Ok(()),
+            Distance::Euclidean | Distance::Geographic => Ok(()),
             Distance::Matrix(m) if m.size() == nodes => Ok(()),
             Distance::Matrix(m) => Err(vec![FieldError::new(
                 FieldPath::new().key("distance").key("matrix"),
@@ -122,6 +125,54 @@ impl Metric for Euclid {
     #[inline]
     fn dist(&self, from: usize, to: usize) -> f64 {
         euclidean(self.points[from], self.points[to])
+    }
+
+    fn symmetric(&self) -> bool {
+        true
+    }
+}
+
+/// The Earth's mean radius in metres (IUGG), the sphere geographic distances are measured on.
+pub const EARTH_RADIUS_M: f64 = 6_371_008.8;
+
+/// Great-circle distances by the haversine formula, from `[longitude, latitude]` degrees.
+pub struct Geographic {
+    /// (longitude, latitude) in radians and the latitude's cosine, per node.
+    nodes: Vec<(f64, f64, f64)>,
+}
+
+impl Geographic {
+    pub fn new(points: &[[f64; 2]]) -> Geographic {
+        Geographic {
+            nodes: points
+                .iter()
+                .map(|p| {
+                    let (lon, lat) = (p[0].to_radians(), p[1].to_radians());
+                    (lon, lat, lat.cos())
+                })
+                .collect(),
+        }
+    }
+
+    /// The nodes as unit vectors: their straight-line (chord) order is the great-circle order,
+    /// which lets k-d trees answer nearest-neighbour questions on the sphere.
+    pub fn unit_vectors(&self) -> Vec<[f64; 3]> {
+        self.nodes
+            .iter()
+            .map(|&(lon, lat, cos_lat)| [cos_lat * lon.cos(), cos_lat * lon.sin(), lat.sin()])
+            .collect()
+    }
+}
+
+impl Metric for Geographic {
+    #[inline]
+    fn dist(&self, from: usize, to: usize) -> f64 {
+        let (lon1, lat1, c1) = self.nodes[from];
+        let (lon2, lat2, c2) = self.nodes[to];
+        let s_lat = ((lat2 - lat1) / 2.0).sin();
+        let s_lon = ((lon2 - lon1) / 2.0).sin();
+        let h = (s_lat * s_lat + c1 * c2 * s_lon * s_lon).min(1.0);
+        2.0 * EARTH_RADIUS_M * h.sqrt().asin()
     }
 
     fn symmetric(&self) -> bool {
@@ -195,6 +246,50 @@ mod tests {
         for a in 0..3 {
             for b in 0..3 {
                 assert_eq!(e.dist(a, b), t.dist(a, b));
+            }
+        }
+    }
+
+    #[test]
+    fn great_circle_distances_match_known_city_pairs() {
+        // [longitude, latitude]; reference distances are published great-circle figures.
+        let cities = [
+            ([2.3522, 48.8566], [-0.1276, 51.5072], 343_500.0), // Paris – London
+            ([-74.0060, 40.7128], [-118.2437, 34.0522], 3_936_000.0), // New York – Los Angeles
+            ([151.2093, -33.8688], [144.9631, -37.8136], 713_400.0), // Sydney – Melbourne
+            ([139.6917, 35.6895], [-122.4194, 37.7749], 8_270_000.0), // Tokyo – San Francisco
+        ];
+        for (a, b, km) in cities {
+            let g = Geographic::new(&[a, b]);
+            let d = g.dist(0, 1);
+            assert!(
+                (d / km - 1.0).abs() < 0.005,
+                "{a:?} {b:?}: {d} m, expected {km}"
+            );
+            assert_eq!(d, g.dist(1, 0));
+        }
+    }
+
+    #[test]
+    fn unit_vectors_order_like_great_circles() {
+        let pts = [[0.0, 0.0], [179.0, 0.0], [-179.0, 0.0], [10.0, 80.0]];
+        let g = Geographic::new(&pts);
+        let u = g.unit_vectors();
+        let chord = |a: usize, b: usize| {
+            ((u[a][0] - u[b][0]).powi(2)
+                + (u[a][1] - u[b][1]).powi(2)
+                + (u[a][2] - u[b][2]).powi(2))
+            .sqrt()
+        };
+        // Across the antimeridian, 179 and -179 are neighbours.
+        assert!(g.dist(1, 2) < g.dist(0, 1));
+        for a in 0..4 {
+            for b in 0..4 {
+                for c in 0..4 {
+                    if g.dist(a, b) < g.dist(a, c) - 1.0 {
+                        assert!(chord(a, b) < chord(a, c));
+                    }
+                }
             }
         }
     }

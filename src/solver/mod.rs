@@ -27,7 +27,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
-use distance::{Distance, Euclid, Metric, Table, UserMatrix};
+use distance::{Distance, Euclid, Geographic, Metric, Table, UserMatrix};
 use neighbors::Candidates;
 use problem::Problem;
 use progress::{Observer, Phase, StopReason, StopSignal};
@@ -118,18 +118,43 @@ pub fn solve(
     match problem.distance() {
         Distance::Euclidean => {
             let euclid = Euclid::new(problem.points());
-            if options.algorithm == Algorithm::Paper && problem.nodes() <= TABLE_MAX_NODES {
+            if tabulate(options, problem) {
                 let table = Table::precompute(&euclid, problem.nodes());
-                run(&table, problem, options, watch, true)
+                run(&table, problem, options, watch, Space::Plane)
             } else {
-                run(&euclid, problem, options, watch, true)
+                run(&euclid, problem, options, watch, Space::Plane)
+            }
+        }
+        Distance::Geographic => {
+            let geo = Geographic::new(&problem.points());
+            let sphere = Space::Sphere(geo.unit_vectors());
+            if tabulate(options, problem) {
+                let table = Table::precompute(&geo, problem.nodes());
+                run(&table, problem, options, watch, sphere)
+            } else {
+                run(&geo, problem, options, watch, sphere)
             }
         }
         Distance::Matrix(m) => {
             let metric = UserMatrix::new(m.clone());
-            run(&metric, problem, options, watch, false)
+            run(&metric, problem, options, watch, Space::Abstract)
         }
     }
+}
+
+/// Whether to precompute the full table: the paper's choice, while it is small.
+fn tabulate(options: &Options, problem: &Problem) -> bool {
+    options.algorithm == Algorithm::Paper && problem.nodes() <= TABLE_MAX_NODES
+}
+
+/// What the nodes' coordinates say about the metric.
+enum Space {
+    /// The plane: k-d trees on the coordinates, and the round-trip lower bound holds.
+    Plane,
+    /// The sphere, as unit vectors: k-d trees on those, and the lower bound holds.
+    Sphere(Vec<[f64; 3]>),
+    /// A caller's matrix: row scans, and no bound (it need not obey the triangle inequality).
+    Abstract,
 }
 
 fn run(
@@ -137,7 +162,7 @@ fn run(
     problem: &Problem,
     options: &Options,
     mut watch: Watch,
-    planar: bool,
+    space: Space,
 ) -> Solution {
     let k = problem.agents().len();
     let n = problem.tasks().len();
@@ -146,11 +171,12 @@ fn run(
         Algorithm::Paper => 0,
         Algorithm::Fast => TASK_NEIGHBOURS,
     };
-    let cands = if planar {
-        Candidates::planar(&points, k, options.neighbors, task_neighbours)
-    } else {
-        Candidates::scan(m, k, n, options.neighbors, task_neighbours)
+    let cands = match &space {
+        Space::Plane => Candidates::planar(&points, k, options.neighbors, task_neighbours),
+        Space::Sphere(units) => Candidates::spatial(units, k, options.neighbors, task_neighbours),
+        Space::Abstract => Candidates::scan(m, k, n, options.neighbors, task_neighbours),
     };
+    let planar = matches!(space, Space::Plane);
     let mut tours =
         construct::nearest_depot_partition(m, planar.then_some(&points[..]), k, n, &cands);
     let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
@@ -201,7 +227,7 @@ fn run(
             (plan, passes, stopped)
         }
     };
-    let lower_bound = planar.then(|| {
+    let lower_bound = (!matches!(space, Space::Abstract)).then(|| {
         (0..n)
             .map(|t| 2.0 * m.dist(cands.depots(t)[0] as usize, k + t))
             .fold(0.0, f64::max)

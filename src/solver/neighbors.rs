@@ -33,25 +33,33 @@ impl Candidates {
         &self.tasks[t * self.tasks_per_task..(t + 1) * self.tasks_per_task]
     }
 
-    /// Builds the lists from coordinates. `points` are all nodes, depots first.
+    /// Builds the lists from plane coordinates. `points` are all nodes, depots first.
     pub fn planar(points: &[[f64; 2]], agents: usize, m: usize, k: usize) -> Candidates {
+        let spatial: Vec<[f64; 3]> = points.iter().map(|p| [p[0], p[1], 0.0]).collect();
+        Candidates::spatial(&spatial, agents, m, k)
+    }
+
+    /// Builds the lists from points in space whose straight-line order is the metric's order:
+    /// the plane (z = 0), or unit vectors on the sphere, where the chord grows with the
+    /// great-circle distance.
+    pub fn spatial(points: &[[f64; 3]], agents: usize, m: usize, k: usize) -> Candidates {
         let n = points.len() - agents;
         let m = m.clamp(1, agents);
         let k = k.min(n.saturating_sub(1));
         // Agents sharing a depot are one point of the tree, so ties go to the lower index.
-        let mut spots: Vec<([f64; 2], Vec<u32>)> = Vec::new();
+        let mut spots: Vec<([f64; 3], Vec<u32>)> = Vec::new();
         let mut spot_of = std::collections::HashMap::new();
         for (a, p) in points[..agents].iter().enumerate() {
-            let key = (p[0].to_bits(), p[1].to_bits());
+            let key = (p[0].to_bits(), p[1].to_bits(), p[2].to_bits());
             let i = *spot_of.entry(key).or_insert_with(|| {
                 spots.push((*p, Vec::new()));
                 spots.len() - 1
             });
             spots[i].1.push(a as u32);
         }
-        let spot_points: Vec<[f64; 2]> = spots.iter().map(|s| s.0).collect();
-        let depot_tree: ImmutableKdTree<f64, 2> = ImmutableKdTree::new_from_slice(&spot_points);
-        let task_tree: ImmutableKdTree<f64, 2> = ImmutableKdTree::new_from_slice(&points[agents..]);
+        let spot_points: Vec<[f64; 3]> = spots.iter().map(|s| s.0).collect();
+        let depot_tree: ImmutableKdTree<f64, 3> = ImmutableKdTree::new_from_slice(&spot_points);
+        let task_tree: ImmutableKdTree<f64, 3> = ImmutableKdTree::new_from_slice(&points[agents..]);
         let depots: Vec<u32> = (0..n)
             .into_par_iter()
             .flat_map_iter(|t| {

@@ -187,7 +187,34 @@ impl Problem {
             }
         }
         if let Err(e) = distance.validate(agents.len() + tasks.len()) {
-            errors.extend(e);
+            e.into_iter().for_each(&mut push);
+        }
+        if distance == Distance::Geographic {
+            let depots = agents.iter().enumerate().map(|(i, a)| {
+                (
+                    FieldPath::new().key("agents").index(i).key("depot"),
+                    a.depot,
+                )
+            });
+            let places = tasks.iter().enumerate().map(|(i, t)| {
+                (
+                    FieldPath::new().key("tasks").index(i).key("location"),
+                    t.location,
+                )
+            });
+            for (path, [lon, lat]) in depots.chain(places) {
+                if !(-180.0..=180.0).contains(&lon) {
+                    push(FieldError::new(
+                        path,
+                        format!("longitude {lon} is outside [-180, 180]"),
+                    ));
+                } else if !(-90.0..=90.0).contains(&lat) {
+                    push(FieldError::new(
+                        path,
+                        format!("latitude {lat} is outside [-90, 90]"),
+                    ));
+                }
+            }
         }
         if errors.is_empty() {
             Ok(Problem {
@@ -278,6 +305,26 @@ mod tests {
         assert!(texts.contains(&"tasks[0].location: not a finite number".into()));
         let pointers: Vec<String> = err.errors.iter().map(|e| e.path.pointer()).collect();
         assert!(pointers.contains(&"/tasks/0/location".to_string()));
+    }
+
+    #[test]
+    fn geographic_coordinates_must_be_in_range() {
+        let err = Problem::new(
+            vec![agent("a", 200.0)],
+            vec![
+                task("t", 10.0),
+                Task {
+                    id: "u".into(),
+                    location: [0.0, 95.0],
+                },
+            ],
+            Distance::Geographic,
+        )
+        .unwrap_err();
+        let pointers: Vec<String> = err.errors.iter().map(|e| e.path.pointer()).collect();
+        assert_eq!(pointers, vec!["/agents/0/depot", "/tasks/1/location"]);
+        assert!(err.errors[0].message.contains("longitude"));
+        assert!(err.errors[1].message.contains("latitude"));
     }
 
     #[test]
