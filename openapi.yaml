@@ -210,6 +210,17 @@ paths:
       description: |
         Present once the job succeeded, or was stopped (time limit, cancel) while running:
         then it is the best found, with `stop_reason` saying why the search ended.
+        `?format=geojson` gives it as a GeoJSON FeatureCollection instead: one LineString per
+        route that has tasks (depot, tasks, depot), one Point per depot and per task, with ids
+        and costs as properties; map tools open it directly.
+      parameters:
+        - name: format
+          in: query
+          required: false
+          schema:
+            type: string
+            enum: [json, geojson]
+            default: json
       responses:
         '200':
           description: The solution.
@@ -220,6 +231,34 @@ paths:
               examples:
                 solution:
                   $ref: '#/components/examples/Solution'
+            application/geo+json:
+              schema:
+                type: object
+                required: [type, features]
+                properties:
+                  type:
+                    const: FeatureCollection
+                  features:
+                    type: array
+                    items:
+                      type: object
+              example:
+                type: FeatureCollection
+                features:
+                  - type: Feature
+                    geometry:
+                      type: LineString
+                      coordinates: [[0, 0], [1, 2], [2, 1], [0, 0]]
+                    properties: {kind: route, agent: uav-1, cost: 5.89, tasks: 2, longest: true}
+                  - type: Feature
+                    geometry: {type: Point, coordinates: [0, 0]}
+                    properties: {kind: depot, agent: uav-1}
+                  - type: Feature
+                    geometry: {type: Point, coordinates: [1, 2]}
+                    properties: {kind: task, task: t-1, agent: uav-1}
+                properties: {max_cost: 5.89, total_cost: 5.89, stop_reason: converged}
+        '400':
+          $ref: '#/components/responses/BadRequest'
         '404':
           $ref: '#/components/responses/NotFound'
         '409':

@@ -120,15 +120,42 @@ pub async fn show(
 pub async fn solution(
     State(state): State<AppState>,
     Path(id): Path<String>,
+    query: Result<Query<SolutionQuery>, QueryRejection>,
 ) -> Result<Response, ApiError> {
+    let Query(q) = query.map_err(|e| ApiError::BadRequest(e.body_text()))?;
     let job = find(&state, &id)?;
-    match job.solution() {
-        Some(s) => Ok(Json(&*s).into_response()),
-        None => Err(ApiError::NoSolution(format!(
+    let Some(s) = job.solution() else {
+        return Err(ApiError::NoSolution(format!(
             "job {id} is {} and has no solution",
             job.status().as_str()
-        ))),
+        )));
+    };
+    match q.format.unwrap_or_default() {
+        SolutionFormat::Json => Ok(Json(&*s).into_response()),
+        SolutionFormat::Geojson => {
+            let body = crate::geojson::feature_collection(&job.problem, &s);
+            Ok((
+                [(header::CONTENT_TYPE, "application/geo+json")],
+                body.to_string(),
+            )
+                .into_response())
+        }
     }
+}
+
+/// `GET /v1/jobs/{id}/solution?format=json|geojson`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolutionQuery {
+    pub format: Option<SolutionFormat>,
+}
+
+#[derive(Clone, Copy, Debug, Default, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SolutionFormat {
+    #[default]
+    Json,
+    Geojson,
 }
 
 /// `DELETE /v1/jobs/{id}`: cancels, waits briefly for a running solve to stop, and answers

@@ -9,6 +9,7 @@ use time::OffsetDateTime;
 use tokio::sync::watch;
 
 use super::{JobId, JobStatus, JobView};
+use crate::solver::problem::Problem;
 use crate::solver::progress::StopSignal;
 use crate::wire::{ProgressDto, SolutionDto};
 
@@ -20,6 +21,8 @@ pub struct Job {
     pub created_at: OffsetDateTime,
     pub agents: usize,
     pub tasks: usize,
+    /// The problem, kept with the job for renderings of its solution (GeoJSON).
+    pub problem: Arc<Problem>,
     /// The submission order, for listing newest first.
     pub(crate) seq: u64,
     pub(crate) stop: StopSignal,
@@ -51,7 +54,8 @@ pub struct JobEvents {
 }
 
 impl Job {
-    pub(crate) fn new(id: JobId, seq: u64, agents: usize, tasks: usize) -> Job {
+    pub(crate) fn new(id: JobId, seq: u64, problem: Arc<Problem>) -> Job {
+        let (agents, tasks) = (problem.agents().len(), problem.tasks().len());
         let span = tracing::info_span!(
             "job",
             %id,
@@ -65,6 +69,7 @@ impl Job {
             created_at: OffsetDateTime::now_utc(),
             agents,
             tasks,
+            problem,
             seq,
             stop: StopSignal::new(),
             span,

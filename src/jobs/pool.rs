@@ -123,12 +123,8 @@ impl Jobs {
             }
         }
         let seq = self.inner.seq.fetch_add(1, Ordering::Relaxed);
-        let job = Arc::new(Job::new(
-            JobId::random(),
-            seq,
-            problem.agents().len(),
-            problem.tasks().len(),
-        ));
+        let problem = Arc::new(problem);
+        let job = Arc::new(Job::new(JobId::random(), seq, problem.clone()));
         {
             let mut q = lock(&self.inner.queue);
             if q.closed {
@@ -143,7 +139,7 @@ impl Jobs {
             }
             q.items.push_back(Work {
                 job: job.clone(),
-                problem: Arc::new(problem),
+                problem,
                 options,
             });
             metrics::gauge!("mtsp_queue_depth").set(q.items.len() as f64);

@@ -336,3 +336,45 @@ async fn a_stream_of_a_queued_job_gets_keep_alives() {
     assert_eq!(found, Ok(true), "got {seen:?}");
     assert_eq!(app.job(&queued).await.status, JobStatus::Queued);
 }
+
+#[tokio::test]
+async fn the_solution_also_comes_as_geojson() {
+    let app = spawn_app().await;
+    let p = problem(3, 40, 5);
+    let id = app.submit(&body(&p, json!({}))).await;
+    app.wait_final(&id).await;
+    let solution = app.solution(&id).await;
+    let res = app
+        .client
+        .get(app.url(&format!("/v1/jobs/{id}/solution?format=geojson")))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(res.status(), 200);
+    assert_eq!(res.headers()["content-type"], "application/geo+json");
+    let fc: serde_json::Value = res.json().await.unwrap();
+    assert_eq!(fc["type"], "FeatureCollection");
+    let features = fc["features"].as_array().unwrap();
+    let count = |k: &str| {
+        features
+            .iter()
+            .filter(|f| f["properties"]["kind"] == k)
+            .count()
+    };
+    let busy = solution
+        .routes
+        .iter()
+        .filter(|r| !r.tasks.is_empty())
+        .count();
+    assert_eq!(count("route"), busy);
+    assert_eq!(count("depot"), 3);
+    assert_eq!(count("task"), 40);
+    let bad = app
+        .client
+        .get(app.url(&format!("/v1/jobs/{id}/solution?format=svg")))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(bad.status(), 400);
+    assert_eq!(bad.headers()["content-type"], "application/problem+json");
+}
