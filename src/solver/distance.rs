@@ -234,6 +234,25 @@ impl Metric for UserMatrix {
     }
 }
 
+/// An asymmetric test matrix: `1 + (a·x + b·y) mod z` off the diagonal, 0 on it.
+#[cfg(test)]
+pub(crate) fn skewed(n: usize, x: usize, y: usize, z: usize) -> UserMatrix {
+    let rows = (0..n)
+        .map(|a| {
+            (0..n)
+                .map(|b| {
+                    if a == b {
+                        0.0
+                    } else {
+                        ((a * x + b * y) % z + 1) as f64
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    UserMatrix::new(Arc::new(Matrix::from_rows(rows).expect("a square matrix")))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -237,11 +237,10 @@ impl TourOpt {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::solver::distance::{Euclid, Matrix, UserMatrix};
+    use crate::solver::distance::{skewed, Euclid};
     use crate::solver::route::tests::brute_force;
     use crate::solver::route::two_opt;
     use proptest::prelude::*;
-    use std::sync::Arc;
 
     fn optimise(points: &[[f64; 2]], k: usize) -> (Vec<u32>, f64, f64) {
         let m = Euclid::new(points.to_vec());
@@ -298,20 +297,7 @@ mod tests {
     #[test]
     fn optimise_handles_asymmetric_matrices() {
         let n = 14;
-        let rows: Vec<Vec<f64>> = (0..n)
-            .map(|a| {
-                (0..n)
-                    .map(|b| {
-                        if a == b {
-                            0.0
-                        } else {
-                            ((a * 7 + b * 3) % 11 + 1) as f64
-                        }
-                    })
-                    .collect()
-            })
-            .collect();
-        let m = UserMatrix::new(Arc::new(Matrix::from_rows(rows).unwrap()));
+        let m = skewed(n, 7, 3, 11);
         let cands = Candidates::scan(&m, 1, n - 1, 1, 5);
         let mut tour: Vec<u32> = (1..n as u32).collect();
         let before = tour_cost(&m, 0, &tour);

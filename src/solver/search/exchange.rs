@@ -205,10 +205,9 @@ impl<M: Metric> Fast<'_, M> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::solver::distance::{Euclid, Matrix, UserMatrix};
+    use crate::solver::distance::{skewed, Euclid};
     use crate::solver::route::tour_cost;
     use proptest::prelude::*;
-    use std::sync::Arc;
 
     fn setup(pts: &[[f64; 2]], cut: usize) -> (Euclid, Vec<u32>, Vec<u32>) {
         let n = pts.len();
@@ -263,20 +262,7 @@ mod tests {
     #[test]
     fn prices_hold_on_asymmetric_matrices() {
         let n = 12;
-        let rows: Vec<Vec<f64>> = (0..n)
-            .map(|a| {
-                (0..n)
-                    .map(|b| {
-                        if a == b {
-                            0.0
-                        } else {
-                            ((a * 5 + b * 11) % 13 + 1) as f64
-                        }
-                    })
-                    .collect()
-            })
-            .collect();
-        let m = UserMatrix::new(Arc::new(Matrix::from_rows(rows).unwrap()));
+        let m = skewed(n, 5, 11, 13);
         let r: Vec<u32> = (2..7).collect();
         let g: Vec<u32> = (7..12).collect();
         let (mut pr, mut pg) = (Vec::new(), Vec::new());
