@@ -249,12 +249,7 @@ async fn a_running_job_has_no_solution_yet() {
     let app = spawn_app().await;
     let id = app.submit(&big_body(serde_json::json!({}))).await;
     app.wait_running(&id).await;
-    let res = app
-        .client
-        .get(app.url(&format!("/v1/jobs/{id}/solution")))
-        .send()
-        .await
-        .unwrap();
+    let res = app.get(&format!("/v1/jobs/{id}/solution")).await;
     assert_eq!(res.status(), 409);
     let headers = res.headers().clone();
     assert_problem_json("running", 409, &headers, &res.json().await.unwrap());

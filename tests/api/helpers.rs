@@ -91,24 +91,24 @@ impl TestApp {
         job.id.to_string()
     }
 
+    /// GETs a path of the server.
+    pub async fn get(&self, path: &str) -> reqwest::Response {
+        self.client.get(self.url(path)).send().await.unwrap()
+    }
+
+    /// DELETEs a path of the server.
+    pub async fn delete(&self, path: &str) -> reqwest::Response {
+        self.client.delete(self.url(path)).send().await.unwrap()
+    }
+
     pub async fn job(&self, id: &str) -> JobView {
-        let res = self
-            .client
-            .get(self.url(&format!("/v1/jobs/{id}")))
-            .send()
-            .await
-            .unwrap();
+        let res = self.get(&format!("/v1/jobs/{id}")).await;
         assert_eq!(res.status(), 200);
         res.json().await.unwrap()
     }
 
     pub async fn solution(&self, id: &str) -> SolutionDto {
-        let res = self
-            .client
-            .get(self.url(&format!("/v1/jobs/{id}/solution")))
-            .send()
-            .await
-            .unwrap();
+        let res = self.get(&format!("/v1/jobs/{id}/solution")).await;
         assert_eq!(res.status(), 200);
         res.json().await.unwrap()
     }

@@ -76,12 +76,7 @@ async fn cancelling_a_running_job_stops_it_and_keeps_the_best_so_far() {
     let id = app.submit(&big_body(json!({}))).await;
     app.wait_running(&id).await;
     let asked = Instant::now();
-    let res = app
-        .client
-        .delete(app.url(&format!("/v1/jobs/{id}")))
-        .send()
-        .await
-        .unwrap();
+    let res = app.delete(&format!("/v1/jobs/{id}")).await;
     assert_eq!(res.status(), 200);
     let job = app.wait_final(&id).await;
     let took = asked.elapsed();
@@ -98,22 +93,12 @@ async fn a_queued_job_cancelled_never_starts() {
     let long = app.submit(&big_body(json!({}))).await;
     app.wait_running(&long).await;
     let queued = app.submit(&body(&problem(2, 10, 1), json!({}))).await;
-    let res = app
-        .client
-        .delete(app.url(&format!("/v1/jobs/{queued}")))
-        .send()
-        .await
-        .unwrap();
+    let res = app.delete(&format!("/v1/jobs/{queued}")).await;
     assert_eq!(res.status(), 200);
     let job = app.job(&queued).await;
     assert_eq!(job.status, JobStatus::Cancelled);
     assert!(job.started_at.is_none());
-    let res = app
-        .client
-        .get(app.url(&format!("/v1/jobs/{queued}/solution")))
-        .send()
-        .await
-        .unwrap();
+    let res = app.get(&format!("/v1/jobs/{queued}/solution")).await;
     assert_eq!(res.status(), 409);
 }
 
@@ -181,12 +166,7 @@ async fn finished_jobs_expire_after_their_ttl() {
     app.wait_final(&id).await;
     tokio::time::sleep(Duration::from_millis(1300)).await;
     for path in ["", "/solution", "/events"] {
-        let res = app
-            .client
-            .get(app.url(&format!("/v1/jobs/{id}{path}")))
-            .send()
-            .await
-            .unwrap();
+        let res = app.get(&format!("/v1/jobs/{id}{path}")).await;
         assert_eq!(res.status(), 404, "{path}");
     }
     assert!(app.jobs.all().is_empty(), "the sweeper removed it");
@@ -226,12 +206,7 @@ async fn jobs_are_listed_newest_first_a_page_at_a_time() {
     }
     assert_eq!(seen, ids);
     for bad in ["limit=0", "limit=101", "limit=x", "cursor=abc", "cursor="] {
-        let res = app
-            .client
-            .get(app.url(&format!("/v1/jobs?{bad}")))
-            .send()
-            .await
-            .unwrap();
+        let res = app.get(&format!("/v1/jobs?{bad}")).await;
         assert_eq!(res.status(), 400, "{bad}");
         assert_eq!(res.headers()["content-type"], "application/problem+json");
     }
@@ -288,12 +263,7 @@ async fn a_graceful_shutdown_cancels_running_jobs_and_ends_their_streams() {
     let app = spawn_with(|c| c.shutdown_grace_s = 0).await;
     let id = app.submit(&big_body(json!({}))).await;
     app.wait_running(&id).await;
-    let stream = app
-        .client
-        .get(app.url(&format!("/v1/jobs/{id}/events")))
-        .send()
-        .await
-        .unwrap();
+    let stream = app.get(&format!("/v1/jobs/{id}/events")).await;
     let reader = tokio::spawn(read_events(stream));
     let jobs = app.jobs.clone();
     tokio::time::timeout(Duration::from_secs(30), app.shutdown())
@@ -315,12 +285,7 @@ async fn a_stream_of_a_queued_job_gets_keep_alives() {
     let long = app.submit(&big_body(json!({}))).await;
     app.wait_running(&long).await;
     let queued = app.submit(&body(&problem(2, 10, 1), json!({}))).await;
-    let res = app
-        .client
-        .get(app.url(&format!("/v1/jobs/{queued}/events")))
-        .send()
-        .await
-        .unwrap();
+    let res = app.get(&format!("/v1/jobs/{queued}/events")).await;
     let mut body = res.bytes_stream();
     let mut seen = String::new();
     let found = tokio::time::timeout(Duration::from_secs(10), async {
@@ -345,11 +310,8 @@ async fn the_solution_also_comes_as_geojson() {
     app.wait_final(&id).await;
     let solution = app.solution(&id).await;
     let res = app
-        .client
-        .get(app.url(&format!("/v1/jobs/{id}/solution?format=geojson")))
-        .send()
-        .await
-        .unwrap();
+        .get(&format!("/v1/jobs/{id}/solution?format=geojson"))
+        .await;
     assert_eq!(res.status(), 200);
     assert_eq!(res.headers()["content-type"], "application/geo+json");
     let fc: serde_json::Value = res.json().await.unwrap();
@@ -369,12 +331,7 @@ async fn the_solution_also_comes_as_geojson() {
     assert_eq!(count("route"), busy);
     assert_eq!(count("depot"), 3);
     assert_eq!(count("task"), 40);
-    let bad = app
-        .client
-        .get(app.url(&format!("/v1/jobs/{id}/solution?format=svg")))
-        .send()
-        .await
-        .unwrap();
+    let bad = app.get(&format!("/v1/jobs/{id}/solution?format=svg")).await;
     assert_eq!(bad.status(), 400);
     assert_eq!(bad.headers()["content-type"], "application/problem+json");
 }
