@@ -34,6 +34,9 @@ pub struct SolveArgs {
     /// Write the solution here instead of standard output.
     #[arg(long, short)]
     pub output: Option<PathBuf>,
+    /// Also draw the plan as an SVG picture into this file.
+    #[arg(long, value_name = "FILE")]
+    pub svg: Option<PathBuf>,
     /// No progress on standard error.
     #[arg(long, short)]
     pub quiet: bool,
@@ -173,6 +176,9 @@ pub fn solve_command(args: SolveArgs) -> Result<(), CliError> {
         }
     }
     let dto = SolutionDto::new(&problem, &solution);
+    if let Some(path) = &args.svg {
+        std::fs::write(path, crate::draw::plan::svg(&problem, &dto))?;
+    }
     let json = serde_json::to_string_pretty(&dto).expect("solutions serialise");
     match args.output {
         Some(path) => std::fs::write(path, json + "\n")?,

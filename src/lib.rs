@@ -9,6 +9,7 @@ pub mod api;
 pub mod bench;
 pub mod cli;
 pub mod config;
+pub mod draw;
 pub mod geojson;
 pub mod instances;
 pub mod jobs;

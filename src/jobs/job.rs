@@ -16,6 +16,10 @@ use crate::wire::{ProgressDto, SolutionDto};
 /// Progress events kept per job for replay; older ones are dropped.
 const HISTORY: usize = 1024;
 
+/// Most points a job's convergence curve keeps; past that every other one is dropped, so the
+/// curve still spans the whole run (its start is where it falls fastest) in bounded memory.
+const CURVE: usize = 1024;
+
 pub struct Job {
     pub id: JobId,
     pub created_at: OffsetDateTime,
@@ -41,6 +45,8 @@ struct State {
     cancel_requested: bool,
     /// Progress events with their ids (1, 2, ...), the newest last.
     history: VecDeque<(u64, ProgressDto)>,
+    /// Every progress report, thinned past `CURVE`: what the convergence picture draws.
+    curve: Vec<ProgressDto>,
     last_event: u64,
     solution: Option<Arc<SolutionDto>>,
 }
@@ -81,6 +87,7 @@ impl Job {
                 error: None,
                 cancel_requested: false,
                 history: VecDeque::new(),
+                curve: Vec::new(),
                 last_event: 0,
                 solution: None,
             }),
@@ -218,9 +225,23 @@ impl Job {
             if s.history.len() >= HISTORY {
                 s.history.pop_front();
             }
+            if s.curve.len() >= CURVE {
+                let mut i = 0;
+                s.curve.retain(|_| {
+                    i += 1;
+                    i % 2 == 1
+                });
+            }
+            s.curve.push(p.clone());
             s.history.push_back((id, p));
         }
         self.bump();
+    }
+
+    /// The progress reports so far, oldest first: all of them up to 1024, beyond that thinned
+    /// evenly.
+    pub fn curve(&self) -> Vec<ProgressDto> {
+        self.state().curve.clone()
     }
 
     /// Ends a run: with a solution (`succeeded`, or `cancelled` if a stop was asked for) or an

@@ -124,3 +124,50 @@ async fn events_replay_after_an_id_and_end_with_done() {
     );
     jobs.abort();
 }
+
+/// Reports 3000 passes, then solves.
+fn chatty(p: &Problem, o: &Options, obs: &mut dyn Observer, stop: &StopSignal) -> Solution {
+    for pass in 0..3000 {
+        obs.report(&crate::solver::progress::Progress {
+            phase: crate::solver::progress::Phase::Search,
+            pass,
+            max_cost: 3000.0 - pass as f64,
+            total_cost: 9000.0,
+            moves_accepted: pass.into(),
+            elapsed: Duration::from_millis(pass.into()),
+        });
+    }
+    crate::solver::solve(p, o, obs, stop)
+}
+
+#[tokio::test]
+async fn the_curve_keeps_every_report_then_thins_evenly_from_start_to_end() {
+    let jobs = Jobs::start(settings(crate::solver::solve));
+    let job = jobs.submit(tiny(), Options::default()).unwrap();
+    wait(&job).await;
+    let replayed: Vec<ProgressDto> = job
+        .events_after(Some(0))
+        .progress
+        .into_iter()
+        .map(|(_, p)| p)
+        .collect();
+    assert_eq!(job.curve(), replayed, "a short run: every report");
+
+    let jobs = Jobs::start(settings(chatty));
+    let job = jobs.submit(tiny(), Options::default()).unwrap();
+    wait(&job).await;
+    let curve = job.curve();
+    assert!(curve.len() <= 1024 && curve.len() > 512, "{}", curve.len());
+    assert_eq!(curve[0].pass, 0, "the start is kept");
+    assert_eq!(
+        curve[1].pass,
+        curve[2].pass - curve[1].pass,
+        "evenly thinned"
+    );
+    assert_eq!(
+        curve.last(),
+        job.events_after(Some(0)).progress.last().map(|(_, p)| p),
+        "and the latest"
+    );
+    jobs.abort();
+}

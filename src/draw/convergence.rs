@@ -1,0 +1,315 @@
+//! The convergence of a solve, as in the paper's convergence figures: max_cost (top panel) and
+//! total_cost (bottom panel) against the time since the solve began.
+//!
+//! One point per progress report, coloured by its phase, joined by steps (a report's values hold
+//! until the next one); a dashed line marks where each phase begins, and the passes show as
+//! `data-pass` on the points.
+
+use svg::node::element::path::Data;
+use svg::node::element::{Circle, Group, Line, Path, Rectangle, Text, Title};
+use svg::Document;
+
+use super::{cost, px, ticks};
+use crate::wire::ProgressDto;
+
+const WIDTH: f64 = 800.0;
+/// Room left of the panels for the cost labels.
+const LEFT: f64 = 90.0;
+const RIGHT: f64 = 20.0;
+const TOP: f64 = 56.0;
+const PANEL: f64 = 190.0;
+const GAP: f64 = 34.0;
+/// Room under the panels for the time labels.
+const BOTTOM: f64 = 50.0;
+const HEIGHT: f64 = TOP + 2.0 * PANEL + GAP + BOTTOM;
+
+const PHASES: [(&str, &str); 4] = [
+    ("construct", "#7f7f7f"),
+    ("search", "#1f77b4"),
+    ("improve", "#d62728"),
+    ("polish", "#2ca02c"),
+];
+
+fn phase_colour(phase: &str) -> &'static str {
+    PHASES
+        .iter()
+        .find(|(p, _)| *p == phase)
+        .map_or("#000", |(_, c)| c)
+}
+
+/// The curve of `points` (progress reports, oldest first) under the heading.
+pub fn svg(points: &[ProgressDto], heading: &str) -> String {
+    let plot_w = WIDTH - LEFT - RIGHT;
+    let t_max = points
+        .iter()
+        .map(|p| p.elapsed_ms as f64 / 1000.0)
+        .fold(0.0, f64::max)
+        .max(0.001);
+    let xs: Vec<f32> = points
+        .iter()
+        .map(|p| px(LEFT + p.elapsed_ms as f64 / 1000.0 / t_max * plot_w))
+        .collect();
+    let (time_ticks, time_decimals) = ticks(0.0, t_max, 8);
+    let mut doc = Document::new()
+        .set("width", WIDTH)
+        .set("height", HEIGHT)
+        .set("viewBox", (0, 0, WIDTH, HEIGHT))
+        .set("font-family", "sans-serif")
+        .set("font-size", 12)
+        .add(Title::new(format!("mtsp convergence: {heading}")))
+        .add(
+            Rectangle::new()
+                .set("width", "100%")
+                .set("height", "100%")
+                .set("fill", "#fff"),
+        )
+        .add(
+            Text::new(format!("{heading} · {} progress reports", points.len()))
+                .set("class", "heading")
+                .set("x", LEFT)
+                .set("y", 22)
+                .set("font-size", 15),
+        )
+        .add(legend(points));
+    let series = [
+        (
+            "max_cost",
+            points.iter().map(|p| p.max_cost).collect::<Vec<_>>(),
+        ),
+        ("total_cost", points.iter().map(|p| p.total_cost).collect()),
+    ];
+    for (n, (name, values)) in series.iter().enumerate() {
+        let top = TOP + n as f64 * (PANEL + GAP);
+        doc = doc.add(panel(name, top, points, &xs, values, &time_ticks, t_max));
+    }
+    let axis_y = TOP + 2.0 * PANEL + GAP;
+    let mut labels = Group::new()
+        .set("class", "time-axis")
+        .set("text-anchor", "middle");
+    for &t in &time_ticks {
+        labels = labels.add(
+            Text::new(format!("{t:.time_decimals$}"))
+                .set("x", px(LEFT + t / t_max * plot_w))
+                .set("y", px(axis_y + 16.0)),
+        );
+    }
+    labels = labels.add(
+        Text::new("seconds since the solve began")
+            .set("x", px(LEFT + plot_w / 2.0))
+            .set("y", px(axis_y + 38.0)),
+    );
+    doc = doc.add(labels);
+    if points.is_empty() {
+        doc = doc.add(
+            Text::new("no progress reported yet")
+                .set("x", px(LEFT + plot_w / 2.0))
+                .set("y", px(TOP + PANEL / 2.0))
+                .set("text-anchor", "middle")
+                .set("fill", "#666"),
+        );
+    }
+    doc.to_string()
+}
+
+/// One panel: the frame, the grid with its cost labels, phase starts, the step line and the
+/// points.
+fn panel(
+    name: &str,
+    top: f64,
+    points: &[ProgressDto],
+    xs: &[f32],
+    values: &[f64],
+    time_ticks: &[f64],
+    t_max: f64,
+) -> Group {
+    let plot_w = WIDTH - LEFT - RIGHT;
+    let (lo, hi) = padded_range(values);
+    let y = |v: f64| px(top + (hi - v) / (hi - lo) * PANEL);
+    let bottom = px(top + PANEL);
+    let mut group = Group::new()
+        .set("class", "panel")
+        .set("data-series", name)
+        .add(
+            Rectangle::new()
+                .set("x", LEFT)
+                .set("y", top)
+                .set("width", plot_w)
+                .set("height", PANEL)
+                .set("fill", "none")
+                .set("stroke", "#999"),
+        )
+        .add(
+            Text::new(name)
+                .set("x", px(LEFT + 6.0))
+                .set("y", px(top + 16.0))
+                .set("font-weight", "bold"),
+        );
+    let mut grid = Group::new().set("stroke", "#e4e4e4");
+    let mut labels = Group::new().set("text-anchor", "end").set("fill", "#333");
+    let (cost_ticks, _) = ticks(lo, hi, 5);
+    for v in cost_ticks {
+        grid = grid.add(horizontal(y(v), LEFT, LEFT + plot_w));
+        labels = labels.add(
+            Text::new(cost(v))
+                .set("x", px(LEFT - 6.0))
+                .set("y", px(f64::from(y(v)) + 4.0)),
+        );
+    }
+    for &t in time_ticks {
+        let x = px(LEFT + t / t_max * plot_w);
+        grid = grid.add(vertical(x, px(top), bottom));
+    }
+    group = group.add(grid).add(labels);
+    let mut starts = Group::new()
+        .set("class", "phase-starts")
+        .set("stroke-dasharray", "4 3");
+    for (i, p) in points.iter().enumerate() {
+        if i == 0 || points[i - 1].phase != p.phase {
+            starts =
+                starts.add(vertical(xs[i], px(top), bottom).set("stroke", phase_colour(&p.phase)));
+        }
+    }
+    group = group.add(starts);
+    if let Some((&x0, rest)) = xs.split_first() {
+        let mut data = Data::new().move_to((x0, y(values[0])));
+        for (i, &x) in rest.iter().enumerate() {
+            data = data
+                .horizontal_line_to(x)
+                .vertical_line_to(y(values[i + 1]));
+        }
+        group = group.add(
+            Path::new()
+                .set("class", "series")
+                .set("fill", "none")
+                .set("stroke", "#333")
+                .set("stroke-width", 1.2)
+                .set("d", data),
+        );
+    }
+    let radius = if points.len() > 300 { 1.4 } else { 2.6 };
+    let mut marks = Group::new().set("class", "points").set("stroke", "none");
+    for ((p, &x), &v) in points.iter().zip(xs).zip(values) {
+        marks = marks.add(
+            Circle::new()
+                .set("class", "point")
+                .set("data-phase", p.phase.as_str())
+                .set("data-pass", p.pass)
+                .set("cx", x)
+                .set("cy", y(v))
+                .set("r", radius)
+                .set("fill", phase_colour(&p.phase)),
+        );
+    }
+    group.add(marks)
+}
+
+/// The values' range with a margin, never empty.
+fn padded_range(values: &[f64]) -> (f64, f64) {
+    let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if !(lo.is_finite() && hi.is_finite()) {
+        return (0.0, 1.0);
+    }
+    let pad = if hi > lo {
+        (hi - lo) * 0.06
+    } else {
+        (hi.abs() * 0.05).max(1e-9)
+    };
+    (lo - pad, hi + pad)
+}
+
+fn horizontal(y: f32, x0: f64, x1: f64) -> Line {
+    Line::new()
+        .set("x1", px(x0))
+        .set("x2", px(x1))
+        .set("y1", y)
+        .set("y2", y)
+}
+
+fn vertical(x: f32, y0: f32, y1: f32) -> Line {
+    Line::new()
+        .set("x1", x)
+        .set("x2", x)
+        .set("y1", y0)
+        .set("y2", y1)
+}
+
+/// The phases the curve has, in solve order, with their colours.
+fn legend(points: &[ProgressDto]) -> Group {
+    let mut group = Group::new().set("class", "legend");
+    let mut x = WIDTH - RIGHT - 320.0;
+    for (phase, colour) in PHASES {
+        if !points.iter().any(|p| p.phase == phase) {
+            continue;
+        }
+        group = group
+            .add(
+                Circle::new()
+                    .set("cx", px(x))
+                    .set("cy", 40)
+                    .set("r", 4)
+                    .set("fill", colour),
+            )
+            .add(Text::new(phase).set("x", px(x + 8.0)).set("y", 44));
+        x += 80.0;
+    }
+    group
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn report(phase: &str, pass: u32, max: f64, total: f64, ms: u64) -> ProgressDto {
+        ProgressDto {
+            phase: phase.into(),
+            pass,
+            max_cost: max,
+            total_cost: total,
+            moves_accepted: 0,
+            elapsed_ms: ms,
+        }
+    }
+
+    fn points_per_panel(text: &str) -> Vec<(String, usize)> {
+        let doc = roxmltree::Document::parse(text).expect("the chart is XML");
+        doc.descendants()
+            .filter(|n| n.attribute("class") == Some("panel"))
+            .map(|panel| {
+                let n = panel
+                    .descendants()
+                    .filter(|n| n.attribute("class") == Some("point"))
+                    .count();
+                (panel.attribute("data-series").unwrap().to_string(), n)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn each_panel_has_one_point_per_report() {
+        let reports = vec![
+            report("construct", 0, 90.0, 300.0, 1),
+            report("search", 1, 70.0, 280.0, 5),
+            report("search", 2, 60.0, 270.0, 9),
+            report("improve", 1, 55.0, 275.0, 120),
+            report("polish", 2, 55.0, 260.0, 130),
+        ];
+        let text = svg(&reports, "job x · succeeded");
+        assert_eq!(
+            points_per_panel(&text),
+            [("max_cost".to_string(), 5), ("total_cost".to_string(), 5)]
+        );
+        assert!(text.contains("5 progress reports"));
+    }
+
+    #[test]
+    fn no_reports_and_flat_curves_still_draw() {
+        assert_eq!(
+            points_per_panel(&svg(&[], "queued")),
+            [("max_cost".to_string(), 0), ("total_cost".to_string(), 0)]
+        );
+        let flat = vec![report("search", 1, 5.0, 5.0, 0); 3];
+        let text = svg(&flat, "flat");
+        assert!(!text.contains("NaN") && !text.contains("inf"), "{text}");
+    }
+}
