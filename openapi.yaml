@@ -19,6 +19,7 @@ tags:
   - name: jobs
   - name: solve
   - name: operations
+  - name: pictures
 paths:
   /v1/jobs:
     post:
@@ -274,6 +275,81 @@ paths:
                 detail: job 0b9e4c9e-7d5a-4a4e-9a53-2f0f1b2c3d4e is running and has no solution
         default:
           $ref: '#/components/responses/Error'
+  /v1/jobs/{id}/solution.svg:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    get:
+      tags: [pictures]
+      operationId: jobSolutionSvg
+      summary: The job's plan as a picture.
+      description: |
+        The solution drawn on the plane, as in the paper's figures: depots as triangles, tasks
+        as circles, one colour per agent, each route a closed path (`path.route`, with
+        `data-agent`), the longest one thick and on top (`path.route.longest`), and a caption
+        with `max_cost`, `total_cost` and `stop_reason`. Geographic problems are drawn in an
+        equirectangular projection (longitudes scaled by the cosine of the mean latitude).
+        Large plans drop the labels and thin the strokes; coordinates are rounded to a tenth
+        of a pixel. Like `/solution`, 409 while the job has no solution.
+      responses:
+        '200':
+          description: An SVG document.
+          content:
+            image/svg+xml:
+              schema:
+                type: string
+              example: |
+                <svg xmlns="http://www.w3.org/2000/svg" width="1000" height="1026" viewBox="0 0 1000 1026">
+                <g class="routes" fill="none"><path class="route longest" data-agent="uav-1" stroke="#b81e1e" d="M20,980 L120,780,220,880 z"/></g>
+                <g stroke="none"><g class="tasks" data-agent="uav-1" fill="#b81e1e"><circle cx="120" cy="780" r="5"/><circle cx="220" cy="880" r="5"/></g></g>
+                <g class="depots"><path class="depot" data-agent="uav-1" fill="#b81e1e" d="M20,971.3 l7.8,13 h-15.6 z"/></g>
+                <text class="caption" x="20" y="1016">max_cost 5.89 (thick: uav-1) · total_cost 5.89 · stop_reason converged · 1 agents, 2 tasks</text>
+                </svg>
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '409':
+          description: The job has no solution (queued, running, failed, or cancelled before it started).
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/ProblemDetails'
+              example:
+                type: urn:mtsp:problem:no-solution
+                title: Conflict
+                status: 409
+                detail: job 0b9e4c9e-7d5a-4a4e-9a53-2f0f1b2c3d4e is running and has no solution
+        default:
+          $ref: '#/components/responses/Error'
+  /v1/jobs/{id}/convergence.svg:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    get:
+      tags: [pictures]
+      operationId: jobConvergenceSvg
+      summary: The job's convergence as a picture, so far.
+      description: |
+        `max_cost` (top panel) and `total_cost` (bottom panel) against the seconds since the
+        solve began: one point (`circle.point`, with `data-phase` and `data-pass`) per progress
+        report of the job, that is per `progress` event of `/events`, joined by steps, with a
+        dashed line where each phase begins. It answers at any status: a queued job's chart is
+        empty, a running job's shows the curve so far. A job keeps all its reports up to 1024;
+        past that every other one is dropped, so the curve still spans the whole run.
+      responses:
+        '200':
+          description: An SVG document.
+          content:
+            image/svg+xml:
+              schema:
+                type: string
+              example: |
+                <svg xmlns="http://www.w3.org/2000/svg" width="800" height="520" viewBox="0 0 800 520">
+                <g class="panel" data-series="max_cost"><path class="series" d="M90.1,57.4 H412.3 V210.2"/>
+                <g class="points"><circle class="point" data-phase="search" data-pass="1" cx="90.1" cy="57.4" r="2.6"/><circle class="point" data-phase="search" data-pass="2" cx="412.3" cy="210.2" r="2.6"/></g></g>
+                <g class="panel" data-series="total_cost">...</g>
+                </svg>
+        '404':
+          $ref: '#/components/responses/NotFound'
+        default:
+          $ref: '#/components/responses/Error'
   /v1/solve:
     post:
       tags: [solve]
@@ -387,6 +463,26 @@ paths:
               schema:
                 type: string
               example: "# TYPE mtsp_jobs_submitted_total counter\nmtsp_jobs_submitted_total 3\n"
+        default:
+          $ref: '#/components/responses/Error'
+  /:
+    get:
+      tags: [pictures]
+      operationId: page
+      summary: A page to submit problems and watch them solve.
+      description: |
+        One self-contained HTML page (inline style and script; it fetches nothing from other
+        sites): paste, upload or generate a problem, submit it, watch the convergence chart
+        from `/events`, cancel, see the routes when the job is done, and download the solution
+        as JSON or GeoJSON. It uses only the endpoints above.
+      responses:
+        '200':
+          description: The page.
+          content:
+            text/html:
+              schema:
+                type: string
+              example: "<!doctype html><html lang=\"en\"><head><title>mtsp</title>..."
         default:
           $ref: '#/components/responses/Error'
 components:

@@ -14,6 +14,7 @@ use super::error::ApiError;
 use super::extract::ProblemJson;
 use super::AppState;
 use crate::jobs::{Job, JobId, JobStatus, JobView, SubmitError};
+use crate::wire::SolutionDto;
 
 /// Jobs per page when the caller does not say.
 pub const DEFAULT_PAGE: usize = 20;
@@ -49,6 +50,18 @@ pub fn find(state: &AppState, id: &str) -> Result<Arc<Job>, ApiError> {
         .ok()
         .and_then(|id| state.jobs.get(&id))
         .ok_or_else(|| ApiError::NotFound(format!("no job {id:?}")))
+}
+
+/// The job with this id and its solution: 404 without the job, 409 while it has no solution.
+pub fn find_solution(state: &AppState, id: &str) -> Result<(Arc<Job>, Arc<SolutionDto>), ApiError> {
+    let job = find(state, id)?;
+    match job.solution() {
+        Some(s) => Ok((job, s)),
+        None => Err(ApiError::NoSolution(format!(
+            "job {id} is {} and has no solution",
+            job.status().as_str()
+        ))),
+    }
 }
 
 /// `POST /v1/jobs`: 202 with `Location` and the job.
@@ -123,13 +136,7 @@ pub async fn solution(
     query: Result<Query<SolutionQuery>, QueryRejection>,
 ) -> Result<Response, ApiError> {
     let Query(q) = query.map_err(|e| ApiError::BadRequest(e.body_text()))?;
-    let job = find(&state, &id)?;
-    let Some(s) = job.solution() else {
-        return Err(ApiError::NoSolution(format!(
-            "job {id} is {} and has no solution",
-            job.status().as_str()
-        )));
-    };
+    let (job, s) = find_solution(&state, &id)?;
     match q.format.unwrap_or_default() {
         SolutionFormat::Json => Ok(Json(&*s).into_response()),
         SolutionFormat::Geojson => {

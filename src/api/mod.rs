@@ -8,6 +8,8 @@ pub mod events;
 pub mod extract;
 pub mod health;
 pub mod jobs;
+pub mod page;
+pub mod pictures;
 
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -36,11 +38,14 @@ pub const ROUTES: &[(&str, &str)] = &[
     ("DELETE", "/v1/jobs/{id}"),
     ("GET", "/v1/jobs/{id}/events"),
     ("GET", "/v1/jobs/{id}/solution"),
+    ("GET", "/v1/jobs/{id}/solution.svg"),
+    ("GET", "/v1/jobs/{id}/convergence.svg"),
     ("POST", "/v1/solve"),
     ("GET", "/healthz"),
     ("GET", "/readyz"),
     ("GET", "/openapi.yaml"),
     ("GET", "/metrics"),
+    ("GET", "/"),
 ];
 
 /// The limits the handlers apply.
@@ -85,11 +90,17 @@ pub fn router(state: AppState) -> Router {
         .route("/v1/jobs", post(jobs::create).get(jobs::list))
         .route("/v1/jobs/{id}", get(jobs::show).delete(jobs::cancel))
         .route("/v1/jobs/{id}/solution", get(jobs::solution))
+        .route("/v1/jobs/{id}/solution.svg", get(pictures::solution_svg))
+        .route(
+            "/v1/jobs/{id}/convergence.svg",
+            get(pictures::convergence_svg),
+        )
         .route("/v1/solve", post(jobs::solve))
         .route("/healthz", get(health::healthz))
         .route("/readyz", get(health::readyz))
         .route("/openapi.yaml", get(health::openapi))
         .route("/metrics", get(health::metrics))
+        .route("/", get(page::index))
         .layer(TimeoutLayer::with_status_code(
             StatusCode::REQUEST_TIMEOUT,
             limits.request_timeout,

@@ -3,5 +3,6 @@ mod errors;
 mod helpers;
 mod lifecycle;
 mod openapi;
+mod pictures;
 mod router;
 mod shutdown;

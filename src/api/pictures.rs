@@ -1,0 +1,36 @@
+//! `GET /v1/jobs/{id}/solution.svg` and `/convergence.svg`: the pictures of `crate::draw`, for
+//! people who would rather look than read JSON.
+
+use axum::extract::{Path, State};
+use axum::http::header;
+use axum::response::{IntoResponse, Response};
+
+use super::error::ApiError;
+use super::jobs::{find, find_solution};
+use super::AppState;
+use crate::draw;
+
+pub const SVG: &str = "image/svg+xml";
+
+/// The plan, once the job has a solution (409 before, like `/solution`).
+pub async fn solution_svg(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<Response, ApiError> {
+    let (job, solution) = find_solution(&state, &id)?;
+    Ok(svg(draw::plan::svg(&job.problem, &solution)))
+}
+
+/// The curve so far: it answers at any status, so it can be watched while the job runs.
+pub async fn convergence_svg(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<Response, ApiError> {
+    let job = find(&state, &id)?;
+    let heading = format!("job {} · {}", job.id, job.status().as_str());
+    Ok(svg(draw::convergence::svg(&job.curve(), &heading)))
+}
+
+fn svg(body: String) -> Response {
+    ([(header::CONTENT_TYPE, SVG)], body).into_response()
+}
