@@ -9,7 +9,7 @@ use svg::node::element::path::Data;
 use svg::node::element::{Circle, Group, Line, Path, Rectangle, Text, Title};
 use svg::Document;
 
-use super::{cost, px, ticks};
+use super::{px, ticks};
 use crate::wire::ProgressDto;
 
 const WIDTH: f64 = 800.0;
@@ -140,17 +140,17 @@ fn panel(
         )
         .add(
             Text::new(name)
-                .set("x", px(LEFT + 6.0))
-                .set("y", px(top + 16.0))
+                .set("x", LEFT)
+                .set("y", px(top - 6.0))
                 .set("font-weight", "bold"),
         );
     let mut grid = Group::new().set("stroke", "#e4e4e4");
     let mut labels = Group::new().set("text-anchor", "end").set("fill", "#333");
-    let (cost_ticks, _) = ticks(lo, hi, 5);
+    let (cost_ticks, decimals) = ticks(lo, hi, 5);
     for v in cost_ticks {
         grid = grid.add(horizontal(y(v), LEFT, LEFT + plot_w));
         labels = labels.add(
-            Text::new(cost(v))
+            Text::new(format!("{v:.decimals$}"))
                 .set("x", px(LEFT - 6.0))
                 .set("y", px(f64::from(y(v)) + 4.0)),
         );

@@ -1,4 +1,5 @@
 mod boundary;
+mod browser;
 mod errors;
 mod helpers;
 mod lifecycle;

@@ -1,0 +1,239 @@
+//! The page in a real browser: headless Chromium, driven over WebDriver by chromedriver, uses
+//! `GET /` of the real server as a person would (generate, submit, wait for the end, look at
+//! the map, provoke an error) and leaves a screenshot in `<target dir>/artifacts/page.png`.
+//!
+//! Without chromedriver the test says why and passes, except under CI (`CI` set), where a
+//! missing browser must fail rather than hide.
+
+use std::net::TcpListener;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use fantoccini::{Client, ClientBuilder, Locator};
+use serde_json::{json, Value};
+
+use crate::helpers::*;
+
+/// Chromium's flags for a machine without a display, sandbox or outside network: the
+/// background-networking ones keep it from dialling out (which the closed network refuses).
+const CHROMIUM_FLAGS: &[&str] = &[
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--window-size=1400,1000",
+];
+
+/// The first of `names` found on the PATH.
+fn find_program(names: &[&str]) -> Option<PathBuf> {
+    let path = std::env::var_os("PATH")?;
+    std::env::split_paths(&path)
+        .flat_map(|dir| names.iter().map(move |n| dir.join(n)))
+        .find(|p| p.is_file())
+}
+
+/// chromedriver and a fresh profile directory, both gone when this is dropped.
+struct Driver {
+    child: Child,
+    port: u16,
+    profile: PathBuf,
+}
+
+impl Driver {
+    fn start(program: &Path) -> Driver {
+        let port = TcpListener::bind("127.0.0.1:0")
+            .and_then(|l| l.local_addr())
+            .expect("a free port")
+            .port();
+        let profile =
+            std::env::temp_dir().join(format!("mtsp-browser-{}-{}", std::process::id(), port));
+        std::fs::create_dir_all(&profile).expect("a profile directory");
+        let child = Command::new(program)
+            .arg(format!("--port={port}"))
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("chromedriver starts");
+        let started = Instant::now();
+        while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+            assert!(
+                started.elapsed() < Duration::from_secs(20),
+                "chromedriver never listened"
+            );
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        Driver {
+            child,
+            port,
+            profile,
+        }
+    }
+
+    async fn browser(&self) -> Client {
+        let mut args: Vec<String> = CHROMIUM_FLAGS.iter().map(|s| s.to_string()).collect();
+        args.push(format!("--user-data-dir={}", self.profile.display()));
+        let mut options = json!({ "args": args });
+        if let Some(chromium) = find_program(&["chromium", "chromium-browser"]) {
+            options["binary"] = json!(chromium);
+        }
+        let mut caps = serde_json::Map::new();
+        caps.insert("goog:chromeOptions".into(), options);
+        ClientBuilder::new(hyper_util::client::legacy::connect::HttpConnector::new())
+            .capabilities(caps)
+            .connect(&format!("http://127.0.0.1:{}", self.port))
+            .await
+            .expect("a browser session")
+    }
+}
+
+impl Drop for Driver {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+        let _ = std::fs::remove_dir_all(&self.profile);
+    }
+}
+
+async fn count(browser: &Client, css: &str) -> usize {
+    browser.find_all(Locator::Css(css)).await.unwrap().len()
+}
+
+async fn type_into(browser: &Client, css: &str, text: &str) {
+    let input = browser.find(Locator::Css(css)).await.unwrap();
+    input.clear().await.unwrap();
+    input.send_keys(text).await.unwrap();
+}
+
+#[tokio::test]
+async fn the_page_solves_a_generated_problem_and_shows_its_routes() {
+    let Some(program) = find_program(&["chromedriver"]) else {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI must run the browser test, but there is no chromedriver on the PATH \
+             (apt-get install chromium chromium-driver)"
+        );
+        eprintln!(
+            "skipped: no chromedriver on the PATH (apt-get install chromium chromium-driver)"
+        );
+        return;
+    };
+    let app = spawn_app().await;
+    let driver = Driver::start(&program);
+    let browser = driver.browser().await;
+    browser.goto(&app.url("/")).await.unwrap();
+
+    type_into(&browser, "#agents", "6").await;
+    type_into(&browser, "#tasks", "90").await;
+    type_into(&browser, "#time-limit", "0.5").await;
+    browser
+        .find(Locator::Id("generate"))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
+    browser
+        .find(Locator::Id("submit"))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
+    browser
+        .wait()
+        .at_most(Duration::from_secs(60))
+        .for_element(Locator::Css("#map[data-state='solved']"))
+        .await
+        .expect("the map shows the solution");
+    let status = browser.find(Locator::Id("status")).await.unwrap();
+    assert_eq!(
+        status.attr("data-state").await.unwrap().as_deref(),
+        Some("succeeded")
+    );
+
+    let href = browser
+        .find(Locator::Id("download-json"))
+        .await
+        .unwrap()
+        .attr("href")
+        .await
+        .unwrap()
+        .expect("a download link");
+    let id = href
+        .trim_start_matches("/v1/jobs/")
+        .trim_end_matches("/solution")
+        .to_string();
+    let solution = app.solution(&id).await;
+    let busy = solution
+        .routes
+        .iter()
+        .filter(|r| !r.tasks.is_empty())
+        .count();
+    assert!(busy > 0);
+    assert_eq!(count(&browser, "#map path[data-route]").await, busy);
+    assert_eq!(count(&browser, "#map circle[data-task]").await, 90);
+    assert_eq!(count(&browser, "#map path[data-depot]").await, 6);
+    let reports = app.events(&id, Some(0)).await.progress.len();
+    assert_eq!(
+        count(&browser, "#chart circle[data-point]").await,
+        2 * reports,
+        "the chart has every report, in both panels"
+    );
+    let geojson = browser
+        .find(Locator::Id("download-geojson"))
+        .await
+        .unwrap()
+        .attr("href")
+        .await
+        .unwrap();
+    assert_eq!(
+        geojson.as_deref(),
+        Some(format!("/v1/jobs/{id}/solution?format=geojson").as_str())
+    );
+
+    let png = browser.screenshot().await.unwrap();
+    let artifacts = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .parent()
+        .unwrap()
+        .join("artifacts");
+    std::fs::create_dir_all(&artifacts).unwrap();
+    std::fs::write(artifacts.join("page.png"), png).unwrap();
+
+    // An invalid problem: the problem JSON's title and the field at fault.
+    type_into(
+        &browser,
+        "#problem",
+        r#"{"agents": [{"depot": [0, 0]}], "tasks": [{"location": [1]}]}"#,
+    )
+    .await;
+    browser
+        .find(Locator::Id("submit"))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
+    let field = browser
+        .wait()
+        .at_most(Duration::from_secs(10))
+        .for_element(Locator::Css("#error li[data-pointer='/tasks/0/location']"))
+        .await
+        .expect("the offending field is shown");
+    assert!(field.text().await.unwrap().contains("/tasks/0/location"));
+    let title = browser.find(Locator::Css("#error .title")).await.unwrap();
+    assert!(title.text().await.unwrap().contains("Unprocessable Entity"));
+    let errors: Value = browser
+        .execute(
+            "return document.getElementById('status').dataset.state",
+            vec![],
+        )
+        .await
+        .unwrap();
+    assert_eq!(errors, json!("error"));
+    browser.close().await.unwrap();
+}
