@@ -4,7 +4,8 @@
 //!
 //! The drawer takes its geometry through `Scene`, not the problem: a route is any sequence of
 //! points, so a route that bends around obstacles (waypoints between its tasks) and the obstacles
-//! themselves (`polygons`) are drawn without touching the drawer.
+//! themselves (`polygons`) are drawn without touching the drawer. Matrix problems are drawn at
+//! their coordinates, the only places they have, even where their distances disagree.
 
 use std::collections::HashMap;
 use std::iter::once;

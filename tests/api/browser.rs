@@ -1,6 +1,7 @@
 //! The page in a real browser: headless Chromium, driven over WebDriver by chromedriver, uses
 //! `GET /` of the real server as a person would (generate, submit, wait for the end, look at
-//! the map, provoke an error) and leaves a screenshot in `<target dir>/artifacts/page.png`.
+//! the map, cancel a long job, provoke an error) and leaves a screenshot in
+//! `<target dir>/artifacts/page.png`.
 //!
 //! Without chromedriver the test says why and passes, except under CI (`CI` set), where a
 //! missing browser must fail rather than hide.
@@ -203,6 +204,57 @@ async fn the_page_solves_a_generated_problem_and_shows_its_routes() {
         .join("artifacts");
     std::fs::create_dir_all(&artifacts).unwrap();
     std::fs::write(artifacts.join("page.png"), png).unwrap();
+
+    // A long job (big enough that it cannot stall before the click), cancelled from the page:
+    // its best-so-far is drawn.
+    type_into(&browser, "#agents", "100").await;
+    type_into(&browser, "#tasks", "5000").await;
+    type_into(&browser, "#time-limit", "60").await;
+    browser
+        .find(Locator::Id("generate"))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
+    browser
+        .find(Locator::Id("submit"))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
+    browser
+        .wait()
+        .at_most(Duration::from_secs(30))
+        .for_element(Locator::Css("#status[data-state='running']"))
+        .await
+        .expect("the job runs");
+    browser
+        .find(Locator::Id("cancel"))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
+    browser
+        .wait()
+        .at_most(Duration::from_secs(30))
+        .for_element(Locator::Css("#status[data-state='cancelled']"))
+        .await
+        .expect("the job is cancelled");
+    assert_eq!(
+        browser
+            .find(Locator::Id("map"))
+            .await
+            .unwrap()
+            .attr("data-state")
+            .await
+            .unwrap()
+            .as_deref(),
+        Some("solved"),
+        "the best-so-far is drawn"
+    );
 
     // An invalid problem: the problem JSON's title and the field at fault.
     type_into(
