@@ -238,8 +238,8 @@ impl Job {
         self.bump();
     }
 
-    /// The progress reports so far, oldest first: all of them up to 1024, beyond that thinned
-    /// evenly.
+    /// The progress reports so far, oldest first: all of them up to 1024; beyond, every other
+    /// one is dropped each time the curve fills.
     pub fn curve(&self) -> Vec<ProgressDto> {
         self.state().curve.clone()
     }

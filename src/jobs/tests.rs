@@ -141,7 +141,7 @@ fn chatty(p: &Problem, o: &Options, obs: &mut dyn Observer, stop: &StopSignal) -
 }
 
 #[tokio::test]
-async fn the_curve_keeps_every_report_then_thins_evenly_from_start_to_end() {
+async fn the_curve_keeps_every_report_then_thins_keeping_the_start_and_the_latest() {
     let jobs = Jobs::start(settings(crate::solver::solve));
     let job = jobs.submit(tiny(), Options::default()).unwrap();
     wait(&job).await;
@@ -162,7 +162,7 @@ async fn the_curve_keeps_every_report_then_thins_evenly_from_start_to_end() {
     assert_eq!(
         curve[1].pass,
         curve[2].pass - curve[1].pass,
-        "evenly thinned"
+        "the oldest points thinned alike"
     );
     assert_eq!(
         curve.last(),
