@@ -1,7 +1,9 @@
 mod boundary;
+mod browser;
 mod errors;
 mod helpers;
 mod lifecycle;
 mod openapi;
+mod pictures;
 mod router;
 mod shutdown;
