@@ -10,14 +10,19 @@
 pub mod check;
 pub mod construct;
 pub mod distance;
+mod giant;
+mod greedy_edge;
 pub mod improve;
 pub mod neighbors;
 pub mod objective;
+mod polish;
 pub mod problem;
 pub mod progress;
 pub mod route;
 pub mod search;
 pub mod solution;
+mod split;
+mod three_opt;
 pub mod tour_opt;
 mod watch;
 
@@ -29,12 +34,13 @@ use rayon::prelude::*;
 
 use distance::{Distance, Euclid, Geographic, Metric, Table, UserMatrix};
 use neighbors::Candidates;
+use polish::{polish_all, Depth};
 use problem::Problem;
 use progress::{Observer, Phase, StopReason, StopSignal};
 use search::fast::Fast;
 use search::Plan;
 use solution::{Route, Solution};
-use tour_opt::{Seeds, TourOpt};
+use tour_opt::TourOpt;
 use watch::Watch;
 
 pub use distance::Matrix;
@@ -177,12 +183,13 @@ fn run(
         Space::Abstract => Candidates::scan(m, k, n, options.neighbors, task_neighbours),
     };
     let planar = matches!(space, Space::Plane);
-    let mut tours =
-        construct::nearest_depot_partition(m, planar.then_some(&points[..]), k, n, &cands);
+    let partition =
+        || construct::nearest_depot_partition(m, planar.then_some(&points[..]), k, n, &cands);
     let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
 
     let (plan, passes, stopped) = match options.algorithm {
         Algorithm::Paper => {
+            let mut tours = partition();
             let halt = watch.halter();
             let costs: Vec<f64> = tours
                 .par_iter_mut()
@@ -203,7 +210,22 @@ fn run(
             (plan, passes, stopped)
         }
         Algorithm::Fast => {
-            let costs = optimize_all(m, &cands, &mut tours, k + n);
+            // One shared depot makes the partition useless (every task is nearest to every
+            // depot, so the first agent gets them all); a split giant tour is the start then.
+            let (tours, costs) = if giant::shared_depot(m, k) {
+                giant::build(
+                    m,
+                    &cands,
+                    &mut TourOpt::new(k + n),
+                    planar.then_some(&points[..]),
+                    k,
+                    k + n,
+                )
+            } else {
+                let mut tours = partition();
+                let costs = polish_all(m, &cands, &mut tours, k + n, Depth::Quick);
+                (tours, costs)
+            };
             let mut plan = Plan::new(tours, costs, k + n);
             watch.milestone(Phase::Construct, 0, &plan.loads);
             let mut fast = Fast::new(m, &cands, k, k + n);
@@ -221,7 +243,7 @@ fn run(
                 stopped = reason;
             }
             if !matches!(stopped, Some(StopReason::Cancelled)) {
-                let costs = optimize_all(m, &cands, &mut plan.tours, k + n);
+                let costs = polish_all(m, &cands, &mut plan.tours, k + n, Depth::Deep);
                 plan = Plan::new(plan.tours, costs, k + n);
             }
             (plan, passes, stopped)
@@ -233,24 +255,6 @@ fn run(
             .fold(0.0, f64::max)
     });
     finish(m, plan, passes, stopped, watch, lower_bound)
-}
-
-/// Re-optimises every tour from scratch, in parallel; the result does not depend on the
-/// thread count, since each tour is optimised on its own.
-fn optimize_all(
-    m: &impl Metric,
-    cands: &Candidates,
-    tours: &mut [Vec<u32>],
-    nodes: usize,
-) -> Vec<f64> {
-    tours
-        .par_iter_mut()
-        .enumerate()
-        .map_init(
-            || TourOpt::new(nodes),
-            |opt, (g, tour)| opt.optimize(m, cands, g, tour, Seeds::All),
-        )
-        .collect()
 }
 
 /// Builds the solution with every cost recomputed from the final tours, in visiting order.

@@ -19,8 +19,10 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use super::distance::Metric;
+use super::giant;
 use super::neighbors::Candidates;
 use super::objective::{Loads, Objective};
+use super::polish::{polish_all, Depth};
 use super::progress::{Phase, StopReason, StopSignal};
 use super::search::Plan;
 use super::tour_opt::{Seeds, TourOpt};
@@ -237,6 +239,8 @@ pub fn improve<M: Metric>(
     if nodes - agents < 2 {
         return (plan, None);
     }
+    let shared = giant::shared_depot(m, agents);
+    let mut opt = TourOpt::new(nodes);
     let start = Instant::now();
     let span = budget.deadline.map(|d| d.saturating_duration_since(start));
     let t0 = TEMPERATURE_START * plan.loads.max();
@@ -253,6 +257,7 @@ pub fn improve<M: Metric>(
     let moves_before = watch.moves;
     let mut epoch = 0u32;
     let mut last_better = 0u32;
+    let mut last_polished = 0u32;
     let reason = loop {
         let done_iterations = workers[0].iterations;
         let per_worker_cap = budget.iterations.map(|i| i.div_ceil(threads as u64));
@@ -297,6 +302,24 @@ pub fn improve<M: Metric>(
             break Some(StopReason::Stalled);
         }
         if epoch % SYNC_EVERY == 0 {
+            if last_better > last_polished {
+                last_polished = epoch;
+                let mut tours = best.0.clone();
+                let costs = polish_all(m, cands, &mut tours, nodes, Depth::Deep);
+                let polished = Loads::new(costs.clone()).objective();
+                if polished.better_than(&best_objective) {
+                    best = (tours, costs);
+                    best_objective = polished;
+                    last_better = epoch;
+                }
+            }
+            if shared {
+                if let Some(better) = giant::resplit(m, cands, &mut opt, &best.0, best_objective) {
+                    best_objective = Loads::new(better.1.clone()).objective();
+                    best = better;
+                    last_better = epoch;
+                }
+            }
             for w in workers.iter_mut() {
                 w.reset(&best.0, &best.1);
             }

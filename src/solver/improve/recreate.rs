@@ -107,10 +107,15 @@ impl<M: Metric> Worker<'_, M> {
     fn cheapest(&self, rng: &mut ChaCha8Rng, g: usize, t: usize) -> Option<(usize, f64)> {
         let len = self.plan.tours[g].len();
         let mut best: Option<(usize, f64)> = None;
+        // Positions left before the next blink: drawing the gap once (it is geometric) costs
+        // one random number per blink instead of one per position.
+        let mut gap = blink_gap(rng);
         let mut consider = |q: usize, rng: &mut ChaCha8Rng| {
-            if rng.random_bool(BLINK) {
+            if gap == 0 {
+                gap = blink_gap(rng);
                 return;
             }
+            gap -= 1;
             let d = self.insertion_delta(g, q, t);
             if best.is_none_or(|b| d < b.1) {
                 best = Some((q, d));
@@ -134,4 +139,11 @@ impl<M: Metric> Worker<'_, M> {
         }
         best
     }
+}
+
+/// How many positions are considered before the next one blinks: geometric with parameter
+/// `BLINK`, so each position blinks with that chance, independently.
+fn blink_gap(rng: &mut ChaCha8Rng) -> u32 {
+    let u: f64 = rng.random::<f64>().max(f64::MIN_POSITIVE);
+    (u.ln() / (1.0 - BLINK).ln()).floor().min(u32::MAX as f64) as u32
 }
