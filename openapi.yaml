@@ -729,8 +729,17 @@ components:
         stop_reason:
           type: string
           enum: [converged, stalled, lower_bound, time_limit, pass_limit, cancelled]
+          description: >-
+            Why the solve ended. `converged`: a full pass moved nothing (no time budget was
+            given). `stalled`: the improvement phase found nothing better for a long while.
+            `lower_bound`: max_cost equals `lower_bound`, so it is optimal, and total_cost then
+            stopped falling. `time_limit`, `pass_limit`: the budget ran out. `cancelled`: a stop
+            request; the solution is the best found so far.
         lower_bound:
           type: number
+          description: >-
+            A proved lower bound on max_cost (2 × the distance from the farthest task to its
+            nearest depot), for Euclidean and geographic problems.
         convergence:
           type: array
           items:

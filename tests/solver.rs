@@ -176,6 +176,26 @@ fn fewer_tasks_than_agents_leaves_the_rest_idle() {
 }
 
 #[test]
+fn a_makespan_at_the_lower_bound_ends_the_improvement_phase_early() {
+    // mTSPLib eil51 with 7 salesmen: its optimum is the lower bound, which the search reaches
+    // within a second or two; a 60 s budget must not be spent once the total stops falling.
+    let Some(dir) = instances() else { return };
+    let problem = tsplib::read(&dir.join("tsplib/eil51.tsp"))
+        .and_then(|i| Ok(i.to_problem(7).expect("a valid problem")))
+        .expect("eil51 reads");
+    let opts = Options {
+        time_limit: Some(Duration::from_secs(60)),
+        ..options(Algorithm::Fast, 1)
+    };
+    let s = run(&problem, &opts);
+    assert!(check(&problem, &s).is_empty());
+    let lb = s.lower_bound.expect("Euclidean problems have a bound");
+    assert_eq!(s.stop_reason, StopReason::LowerBound);
+    assert!(s.max_cost <= lb * (1.0 + 1e-9), "{} vs {lb}", s.max_cost);
+    assert!(s.elapsed < Duration::from_secs(30), "{:?}", s.elapsed);
+}
+
+#[test]
 fn a_stop_requested_mid_run_returns_a_valid_best_so_far_quickly() {
     let problem = generate(Layout::Uniform, 200, 20_000, 100.0, 1);
     for algorithm in [Algorithm::Paper, Algorithm::Fast] {

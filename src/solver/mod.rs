@@ -185,6 +185,11 @@ fn run(
     let planar = matches!(space, Space::Plane);
     let partition =
         || construct::nearest_depot_partition(m, planar.then_some(&points[..]), k, n, &cands);
+    let lower_bound = (!matches!(space, Space::Abstract)).then(|| {
+        (0..n)
+            .map(|t| 2.0 * m.dist(cands.depots(t)[0] as usize, k + t))
+            .fold(0.0, f64::max)
+    });
     let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
 
     let (plan, passes, stopped) = match options.algorithm {
@@ -237,6 +242,7 @@ fn run(
                     iterations: options.iterations,
                     threads: options.threads.unwrap_or_else(rayon::current_num_threads),
                     seed: options.seed,
+                    lower_bound,
                 };
                 let (better, reason) = improve::improve(m, &cands, k, plan, &budget, &mut watch);
                 plan = better;
@@ -249,11 +255,6 @@ fn run(
             (plan, passes, stopped)
         }
     };
-    let lower_bound = (!matches!(space, Space::Abstract)).then(|| {
-        (0..n)
-            .map(|t| 2.0 * m.dist(cands.depots(t)[0] as usize, k + t))
-            .fold(0.0, f64::max)
-    });
     finish(m, plan, passes, stopped, watch, lower_bound)
 }
 

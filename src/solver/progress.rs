@@ -97,7 +97,8 @@ pub enum StopReason {
     Converged,
     /// The improvement phase went its allowed rounds without a better solution.
     Stalled,
-    /// The best solution reached the lower bound: it is optimal.
+    /// The makespan reached the proved lower bound, so it is optimal, and the total then stopped
+    /// falling.
     LowerBound,
     TimeLimit,
     PassLimit,

@@ -47,6 +47,10 @@ const TEMPERATURE_END: f64 = 0.0001;
 /// With no new best in this many epochs (and half of those run so far), the phase ends.
 const STALL_EPOCHS: u32 = 2000;
 
+/// Once the makespan equals the lower bound (it is optimal), only the total can still fall:
+/// the phase ends after this many epochs without a new best.
+const STALL_EPOCHS_AT_BOUND: u32 = 64;
+
 /// What bounds the phase.
 pub struct Budget<'a> {
     pub stop: &'a StopSignal,
@@ -54,6 +58,8 @@ pub struct Budget<'a> {
     pub iterations: Option<u64>,
     pub threads: usize,
     pub seed: u64,
+    /// A proved bound on the makespan, if the metric gives one.
+    pub lower_bound: Option<f64>,
 }
 
 /// One search thread's state: its current plan, its best, and scratch space.
@@ -297,6 +303,12 @@ pub fn improve<M: Metric>(
         };
         if let Some(reason) = stop {
             break Some(reason);
+        }
+        let at_bound = budget
+            .lower_bound
+            .is_some_and(|lb| best_objective.max <= lb * (1.0 + 1e-9));
+        if at_bound && epoch - last_better >= STALL_EPOCHS_AT_BOUND {
+            break Some(StopReason::LowerBound);
         }
         if epoch - last_better >= STALL_EPOCHS.max(epoch / 2) {
             break Some(StopReason::Stalled);
