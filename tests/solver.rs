@@ -330,6 +330,7 @@ fn a_mils_certificate_recomputes_to_the_value_it_prints() {
             .map(|(a, r)| {
                 let tasks: Vec<usize> = r.iter().map(|&i| i - 1).collect();
                 mtsp::solver::solution::Route {
+                    path: Vec::new(),
                     agent: a,
                     tasks,
                     cost: 0.0,

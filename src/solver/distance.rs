@@ -6,6 +6,7 @@
 
 use std::sync::Arc;
 
+use super::obstacles::Obstacles;
 use super::problem::{FieldError, FieldPath};
 
 /// How the distance between two nodes is defined.
@@ -19,6 +20,8 @@ pub enum Distance {
     /// Coordinates are `[longitude, latitude]` in degrees (the GeoJSON order); distances are
     /// great-circle metres on a sphere of the Earth's mean radius.
     Geographic,
+    /// Plane coordinates among polygonal obstacles: the shortest collision-free path.
+    Obstacles(Arc<Obstacles>),
 }
 
 /// A square table of distances, stored row-major.
@@ -80,7 +83,7 @@ impl Distance {
     /// Checks that this definition covers exactly `nodes` nodes.
     pub fn validate(&self, nodes: usize) -> Result<(), Vec<FieldError>> {
         match self {
-            Distance::Euclidean | Distance::Geographic => Ok(()),
+            Distance::Euclidean | Distance::Geographic | Distance::Obstacles(_) => Ok(()),
             Distance::Matrix(m) if m.size() == nodes => Ok(()),
             Distance::Matrix(m) => Err(vec![FieldError::new(
                 FieldPath::new().key("distance").key("matrix"),
@@ -195,6 +198,12 @@ impl Table {
                 cells.push(inner.dist(a, b));
             }
         }
+        Table { size, cells }
+    }
+
+    /// A table of symmetric distances computed elsewhere, row-major.
+    pub fn from_cells(size: usize, cells: Vec<f64>) -> Table {
+        assert_eq!(cells.len(), size * size, "a square table");
         Table { size, cells }
     }
 }

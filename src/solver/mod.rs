@@ -13,6 +13,7 @@ pub mod distance;
 pub mod improve;
 pub mod neighbors;
 pub mod objective;
+pub mod obstacles;
 pub mod problem;
 pub mod progress;
 pub mod route;
@@ -29,6 +30,7 @@ use rayon::prelude::*;
 
 use distance::{Distance, Euclid, Geographic, Metric, Table, UserMatrix};
 use neighbors::Candidates;
+use obstacles::Paths;
 use problem::Problem;
 use progress::{Observer, Phase, StopReason, StopSignal};
 use search::fast::Fast;
@@ -139,6 +141,80 @@ pub fn solve(
             let metric = UserMatrix::new(m.clone());
             run(&metric, problem, options, watch, Space::Abstract)
         }
+        Distance::Obstacles(o) => {
+            let mut watch = watch;
+            let nodes = problem.nodes();
+            watch.building(0, nodes);
+            let paths = Paths::new(o, problem.points());
+            let stop = watch.stop_signal();
+            let table = paths.table(&|| stop.is_stopped(), &mut |rows| {
+                watch.building(rows, nodes)
+            });
+            let Some(table) = table else {
+                return unbuilt(problem, &paths, watch);
+            };
+            // Exact shortest paths obey the triangle inequality; grid lengths need not.
+            let space = match o.resolution() {
+                None => Space::Paths,
+                Some(_) => Space::Abstract,
+            };
+            let mut solution = run(&table, problem, options, watch, space);
+            let k = problem.agents().len();
+            let walks: Vec<Vec<usize>> = solution
+                .routes
+                .iter()
+                .map(|r| walk(r.agent, &r.tasks, k))
+                .collect();
+            for (route, path) in solution.routes.iter_mut().zip(paths.walks(&walks)) {
+                route.path = path;
+            }
+            solution
+        }
+    }
+}
+
+/// The node numbers of a route's closed walk; empty for an idle agent.
+fn walk(agent: usize, tasks: &[usize], k: usize) -> Vec<usize> {
+    if tasks.is_empty() {
+        return Vec::new();
+    }
+    let mut w = vec![agent];
+    w.extend(tasks.iter().map(|t| k + t));
+    w.push(agent);
+    w
+}
+
+/// The answer to a stop during the table build: a valid plan, not a good one (every task on
+/// the first agent, in input order), priced leg by leg with exact searches.
+fn unbuilt(problem: &Problem, paths: &Paths, watch: Watch) -> Solution {
+    let (k, n) = (problem.agents().len(), problem.tasks().len());
+    let mut routes: Vec<Route> = (0..k)
+        .map(|g| Route {
+            agent: g,
+            tasks: Vec::new(),
+            cost: 0.0,
+            path: Vec::new(),
+        })
+        .collect();
+    let tasks: Vec<usize> = (0..n).collect();
+    let w = walk(0, &tasks, k);
+    let cost = w
+        .windows(2)
+        .map(|leg| paths.legs(leg[0].min(leg[1]), &[leg[0].max(leg[1])])[0].0)
+        .sum();
+    routes[0].path = paths.walks(&[w]).remove(0);
+    routes[0].tasks = tasks;
+    routes[0].cost = cost;
+    Solution {
+        max_cost: cost,
+        total_cost: cost,
+        routes,
+        passes: 0,
+        moves_accepted: 0,
+        elapsed: watch.elapsed(),
+        stop_reason: StopReason::Cancelled,
+        lower_bound: None,
+        convergence: watch.into_curve(),
     }
 }
 
@@ -153,7 +229,10 @@ enum Space {
     Plane,
     /// The sphere, as unit vectors: k-d trees on those, and the lower bound holds.
     Sphere(Vec<[f64; 3]>),
-    /// A caller's matrix: row scans, and no bound (it need not obey the triangle inequality).
+    /// A table of shortest-path lengths: row scans, and the bound holds.
+    Paths,
+    /// A caller's matrix (or grid lengths): row scans, and no bound (the triangle inequality
+    /// need not hold).
     Abstract,
 }
 
@@ -174,7 +253,9 @@ fn run(
     let cands = match &space {
         Space::Plane => Candidates::planar(&points, k, options.neighbors, task_neighbours),
         Space::Sphere(units) => Candidates::spatial(units, k, options.neighbors, task_neighbours),
-        Space::Abstract => Candidates::scan(m, k, n, options.neighbors, task_neighbours),
+        Space::Paths | Space::Abstract => {
+            Candidates::scan(m, k, n, options.neighbors, task_neighbours)
+        }
     };
     let planar = matches!(space, Space::Plane);
     let mut tours =
@@ -271,6 +352,7 @@ fn finish(
             agent: g,
             tasks: tour.iter().map(|&t| t as usize - k).collect(),
             cost: route::tour_cost(m, g, tour),
+            path: Vec::new(),
         })
         .collect();
     let loads = objective::Loads::new(routes.iter().map(|r| r.cost).collect());

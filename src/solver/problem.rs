@@ -216,6 +216,25 @@ impl Problem {
                 }
             }
         }
+        if let Distance::Obstacles(o) = &distance {
+            let points: Vec<[f64; 2]> = agents
+                .iter()
+                .map(|a| a.depot)
+                .chain(tasks.iter().map(|t| t.location))
+                .collect();
+            if points.iter().flatten().all(|c| c.is_finite()) {
+                let k = agents.len();
+                for (node, message) in o.check_nodes(&points) {
+                    push(FieldError::new(node_path(node, k), message));
+                }
+                if let Some(message) = o.check_grid(&points) {
+                    push(FieldError::new(
+                        FieldPath::new().key("distance").key("resolution"),
+                        message,
+                    ));
+                }
+            }
+        }
         if errors.is_empty() {
             Ok(Problem {
                 agents,
@@ -256,6 +275,18 @@ impl Problem {
             .map(|a| a.depot)
             .chain(self.tasks.iter().map(|t| t.location))
             .collect()
+    }
+}
+
+/// The element that places node `node` (depots first, then tasks) when there are `k` agents.
+pub fn node_path(node: usize, k: usize) -> FieldPath {
+    if node < k {
+        FieldPath::new().key("agents").index(node).key("depot")
+    } else {
+        FieldPath::new()
+            .key("tasks")
+            .index(node - k)
+            .key("location")
     }
 }
 

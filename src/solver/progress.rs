@@ -7,6 +7,8 @@ use std::time::Duration;
 /// Which stage of the solve a report comes from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Phase {
+    /// Building the distance table (obstacle problems), before any solution exists.
+    Distances,
     /// The initial partition and its first routes.
     Construct,
     /// The passes of single-task migrations (the paper's loop).
@@ -20,6 +22,7 @@ pub enum Phase {
 impl Phase {
     pub fn as_str(self) -> &'static str {
         match self {
+            Phase::Distances => "distances",
             Phase::Construct => "construct",
             Phase::Search => "search",
             Phase::Improve => "improve",
@@ -32,7 +35,8 @@ impl Phase {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Progress {
     pub phase: Phase,
-    /// Completed passes (in `Improve`, completed improvement rounds).
+    /// Completed passes (in `Improve`, completed improvement rounds; in `Distances`, table rows
+    /// built, with both costs 0).
     pub pass: u32,
     pub max_cost: f64,
     pub total_cost: f64,

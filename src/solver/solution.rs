@@ -11,6 +11,10 @@ pub struct Route {
     pub tasks: Vec<usize>,
     /// The exact length of depot → tasks… → depot, summed in visiting order.
     pub cost: f64,
+    /// Obstacle problems only: the waypoints of the whole walk, from the depot through every
+    /// task in order back to the depot, so a robot can follow it; its length is `cost`.
+    /// Empty for other metrics and for idle agents.
+    pub path: Vec<[f64; 2]>,
 }
 
 #[derive(Clone, Debug, PartialEq)]

@@ -108,6 +108,30 @@ impl<'a> Watch<'a> {
         self.poll()
     }
 
+    /// Reports the table build (`rows` done) at most every `REPORT_EVERY`, and always at its
+    /// ends; returns true if a stop was requested. The deadline does not apply: before the
+    /// table there is no solution to return.
+    pub fn building(&mut self, rows: usize, total: usize) -> bool {
+        if rows == 0 || rows == total || self.last_report.elapsed() >= REPORT_EVERY {
+            let p = Progress {
+                phase: Phase::Distances,
+                pass: rows.min(u32::MAX as usize) as u32,
+                max_cost: 0.0,
+                total_cost: 0.0,
+                moves_accepted: 0,
+                elapsed: self.elapsed(),
+            };
+            self.last_report = Instant::now();
+            if self.observer.report(&p) == Control::Stop {
+                self.stopped.get_or_insert(StopReason::Cancelled);
+            }
+        }
+        if self.stop.is_stopped() {
+            self.stopped.get_or_insert(StopReason::Cancelled);
+        }
+        self.stopped == Some(StopReason::Cancelled)
+    }
+
     fn progress(&self, phase: Phase, pass: u32, loads: &Loads) -> Progress {
         Progress {
             phase,
