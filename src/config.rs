@@ -21,6 +21,8 @@ pub const DEFAULT_MAX_AGENTS: usize = 10_000;
 pub const DEFAULT_MAX_TASKS: usize = 1_000_000;
 pub const DEFAULT_REQUEST_TIMEOUT_S: u64 = 60;
 pub const DEFAULT_SSE_KEEP_ALIVE_S: u64 = 15;
+/// 128 MiB: the distance table of 4096 nodes.
+pub const DEFAULT_MAX_TABLE_BYTES: u64 = crate::solver::obstacles::DEFAULT_MAX_TABLE_BYTES;
 
 /// How log lines are written (to standard error).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum)]
@@ -75,6 +77,10 @@ pub struct Config {
     /// Seconds between keep-alive comments on an idle event stream.
     #[arg(long, env = "MTSP_SSE_KEEP_ALIVE_S", default_value_t = DEFAULT_SSE_KEEP_ALIVE_S)]
     pub sse_keep_alive_s: u64,
+    /// The largest distance table an obstacle problem may need, in bytes: (agents + tasks)² × 8
+    /// (422 naming `/distance` beyond).
+    #[arg(long, env = "MTSP_MAX_TABLE_BYTES", default_value_t = DEFAULT_MAX_TABLE_BYTES)]
+    pub max_table_bytes: u64,
     /// `text` or `json`.
     #[arg(long, env = "MTSP_LOG_FORMAT", value_enum, default_value_t = LogFormat::Text)]
     pub log_format: LogFormat,
@@ -96,6 +102,7 @@ impl Default for Config {
             max_tasks: DEFAULT_MAX_TASKS,
             request_timeout_s: DEFAULT_REQUEST_TIMEOUT_S,
             sse_keep_alive_s: DEFAULT_SSE_KEEP_ALIVE_S,
+            max_table_bytes: DEFAULT_MAX_TABLE_BYTES,
             log_format: LogFormat::Text,
         }
     }

@@ -1,5 +1,6 @@
 //! A solution as a GeoJSON FeatureCollection, for map tools: one LineString per route (depot,
-//! tasks, depot) and one Point per depot and task, with ids and costs as properties.
+//! tasks, depot, or the route's path around obstacles) and one Point per depot and task, with
+//! ids and costs as properties.
 //!
 //! Geographic problems' `[longitude, latitude]` is GeoJSON's own order; planar problems are
 //! written with their plane coordinates, which map tools draw as they are.
@@ -33,14 +34,21 @@ pub fn feature_collection(problem: &Problem, solution: &SolutionDto) -> Value {
         let Some(&depot) = depots.get(route.agent.as_str()) else {
             continue;
         };
-        let mut line = vec![depot];
-        line.extend(
-            route
-                .tasks
-                .iter()
-                .filter_map(|t| places.get(t.as_str()).copied()),
-        );
-        line.push(depot);
+        // An obstacle route's path is the way it really goes; otherwise stop to stop.
+        let line = match &route.path {
+            Some(path) if !path.is_empty() => path.clone(),
+            _ => {
+                let mut line = vec![depot];
+                line.extend(
+                    route
+                        .tasks
+                        .iter()
+                        .filter_map(|t| places.get(t.as_str()).copied()),
+                );
+                line.push(depot);
+                line
+            }
+        };
         features.push(json!({
             "type": "Feature",
             "geometry": {"type": "LineString", "coordinates": line},

@@ -11,6 +11,7 @@ use std::time::Duration;
 use serde::{Deserialize, Serialize};
 
 use crate::solver::distance::Distance;
+use crate::solver::obstacles::{table_bytes, Obstacles, DEFAULT_MAX_TABLE_BYTES};
 use crate::solver::problem::{FieldError, FieldPath, Problem, ProblemError};
 use crate::solver::progress::{Phase, Progress, StopReason};
 use crate::solver::solution::{Route, Solution};
@@ -80,7 +81,14 @@ pub enum DistanceDto {
     // Struct variants, so that `deny_unknown_fields` also holds for them.
     Euclidean {},
     Geographic {},
-    Matrix { matrix: Vec<Vec<f64>> },
+    Matrix {
+        matrix: Vec<Vec<f64>>,
+    },
+    Obstacles {
+        polygons: Vec<Vec<[f64; 2]>>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        resolution: Option<f64>,
+    },
 }
 
 /// Why a body is not a problem: either it is not JSON at all, or it is JSON that does not
@@ -116,9 +124,34 @@ impl ProblemDto {
         }
     }
 
-    /// Validates the problem and its options together, reporting every error found.
+    /// Validates the problem and its options together, reporting every error found, with the
+    /// default cap on an obstacle problem's distance table.
     pub fn into_problem(self) -> Result<(Problem, Options), ProblemError> {
+        self.into_problem_capped(DEFAULT_MAX_TABLE_BYTES)
+    }
+
+    /// As `into_problem`, refusing obstacle problems whose distance table would exceed
+    /// `max_table_bytes` before any geometry is built.
+    pub fn into_problem_capped(
+        self,
+        max_table_bytes: u64,
+    ) -> Result<(Problem, Options), ProblemError> {
         let mut errors = Vec::new();
+        let nodes = self.agents.len() + self.tasks.len();
+        if matches!(self.distance, Some(DistanceDto::Obstacles { .. }))
+            && table_bytes(nodes) > max_table_bytes
+        {
+            return Err(ProblemError {
+                errors: vec![FieldError::new(
+                    FieldPath::new().key("distance"),
+                    format!(
+                        "{nodes} nodes need a {} MiB distance table; at most {} MiB is allowed",
+                        table_bytes(nodes) >> 20,
+                        max_table_bytes >> 20
+                    ),
+                )],
+            });
+        }
         let options = match self.options.unwrap_or_default().into_options() {
             Ok(o) => o,
             Err(mut e) => {
@@ -131,6 +164,16 @@ impl ProblemDto {
             DistanceDto::Geographic {} => Some(Distance::Geographic),
             DistanceDto::Matrix { matrix } => match Matrix::from_rows(matrix) {
                 Ok(m) => Some(Distance::Matrix(Arc::new(m))),
+                Err(mut e) => {
+                    errors.append(&mut e);
+                    None
+                }
+            },
+            DistanceDto::Obstacles {
+                polygons,
+                resolution,
+            } => match Obstacles::new(polygons, resolution) {
+                Ok(o) => Some(Distance::Obstacles(Arc::new(o))),
                 Err(mut e) => {
                     errors.append(&mut e);
                     None
@@ -200,6 +243,10 @@ impl ProblemDto {
                     matrix: (0..m.size())
                         .map(|a| (0..m.size()).map(|b| m.get(a, b)).collect())
                         .collect(),
+                }),
+                Distance::Obstacles(o) => Some(DistanceDto::Obstacles {
+                    polygons: o.polygons().iter().map(|p| p.vertices.clone()).collect(),
+                    resolution: o.resolution(),
                 }),
             },
         }
@@ -293,6 +340,8 @@ fn intern(key: &str) -> &'static str {
         "max_passes",
         "type",
         "matrix",
+        "polygons",
+        "resolution",
     ];
     KNOWN.iter().find(|k| **k == key).copied().unwrap_or("?")
 }
@@ -337,6 +386,9 @@ pub struct RouteDto {
     pub agent: String,
     pub tasks: Vec<String>,
     pub cost: f64,
+    /// Obstacle problems only: the walk's waypoints, depot to depot.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub path: Option<Vec<[f64; 2]>>,
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
@@ -359,6 +411,7 @@ impl SolutionDto {
     pub fn new(problem: &Problem, s: &Solution) -> SolutionDto {
         let agents = problem.agents();
         let tasks = problem.tasks();
+        let obstacles = matches!(problem.distance(), Distance::Obstacles(_));
         let mut assignment = BTreeMap::new();
         for r in &s.routes {
             for &t in &r.tasks {
@@ -375,6 +428,7 @@ impl SolutionDto {
                     agent: agents[r.agent].id.clone(),
                     tasks: r.tasks.iter().map(|&t| tasks[t].id.clone()).collect(),
                     cost: r.cost,
+                    path: obstacles.then(|| r.path.clone()),
                 })
                 .collect(),
             assignment,
@@ -420,6 +474,7 @@ impl SolutionDto {
                 agent,
                 tasks,
                 cost: r.cost,
+                path: r.path.clone().unwrap_or_default(),
             });
         }
         Ok(Solution {

@@ -7,7 +7,7 @@ use axum::extract::{FromRequest, Request};
 use axum::http::{header, StatusCode};
 
 use super::error::{ApiError, FieldProblem};
-use super::AppState;
+use super::{AppState, Limits};
 use crate::solver::problem::Problem;
 use crate::solver::Options;
 use crate::wire::{DecodeError, DistanceDto, ProblemDto};
@@ -62,18 +62,32 @@ impl FromRequest<AppState> for ProblemJson {
             }
         })?;
         let limits = state.limits.clone();
-        if bytes.len() <= DECODE_INLINE_MAX {
-            decode(&bytes, limits.max_agents, limits.max_tasks)
-        } else {
-            tokio::task::spawn_blocking(move || decode(&bytes, limits.max_agents, limits.max_tasks))
+        let blocking = |f: Box<dyn FnOnce() -> Result<ProblemJson, ApiError> + Send>| async {
+            tokio::task::spawn_blocking(f)
                 .await
                 .map_err(|e| ApiError::Internal(format!("decoding task: {e}")))?
+        };
+        if bytes.len() > DECODE_INLINE_MAX {
+            return blocking(Box::new(move || decode(&bytes, &limits))).await;
+        }
+        let dto = parse(&bytes, &limits)?;
+        // Checking nodes against obstacles is geometry, not parsing: never on the runtime.
+        if matches!(dto.distance, Some(DistanceDto::Obstacles { .. })) {
+            blocking(Box::new(move || validate(dto, &limits))).await
+        } else {
+            validate(dto, &limits)
         }
     }
 }
 
 /// Decodes and validates a problem body, with the server's size caps.
-pub fn decode(bytes: &[u8], max_agents: usize, max_tasks: usize) -> Result<ProblemJson, ApiError> {
+pub fn decode(bytes: &[u8], limits: &Limits) -> Result<ProblemJson, ApiError> {
+    validate(parse(bytes, limits)?, limits)
+}
+
+/// Parses a body and applies the caps that need no geometry.
+fn parse(bytes: &[u8], limits: &Limits) -> Result<ProblemDto, ApiError> {
+    let (max_agents, max_tasks) = (limits.max_agents, limits.max_tasks);
     let dto = ProblemDto::from_json(bytes).map_err(|e| match e {
         DecodeError::Syntax(s) => ApiError::MalformedJson(s),
         DecodeError::Invalid(p) => ApiError::from(p),
@@ -110,15 +124,30 @@ pub fn decode(bytes: &[u8], max_agents: usize, max_tasks: usize) -> Result<Probl
     for (i, t) in dto.tasks.iter().enumerate() {
         check(format!("/tasks/{i}/location"), &t.location);
     }
-    if let Some(DistanceDto::Matrix { matrix }) = &dto.distance {
-        for (i, row) in matrix.iter().enumerate() {
-            check(format!("/distance/matrix/{i}"), row);
+    match &dto.distance {
+        Some(DistanceDto::Matrix { matrix }) => {
+            for (i, row) in matrix.iter().enumerate() {
+                check(format!("/distance/matrix/{i}"), row);
+            }
         }
+        Some(DistanceDto::Obstacles { polygons, .. }) => {
+            for (j, poly) in polygons.iter().enumerate() {
+                for (i, v) in poly.iter().enumerate() {
+                    check(format!("/distance/polygons/{j}/{i}"), v);
+                }
+            }
+        }
+        _ => {}
     }
     if !out_of_range.is_empty() {
         return Err(ApiError::Invalid(out_of_range));
     }
-    let (problem, options) = dto.into_problem()?;
+    Ok(dto)
+}
+
+/// Builds the problem from a parsed body, with every semantic check.
+fn validate(dto: ProblemDto, limits: &Limits) -> Result<ProblemJson, ApiError> {
+    let (problem, options) = dto.into_problem_capped(limits.max_table_bytes)?;
     Ok(ProblemJson(problem, options))
 }
 
@@ -191,6 +220,14 @@ impl<'de> serde::Deserialize<'de> for ObjectOnly {
 mod tests {
     use super::*;
 
+    fn limits(max_agents: usize, max_tasks: usize) -> Limits {
+        Limits {
+            max_agents,
+            max_tasks,
+            ..Limits::from_config(&crate::config::Config::default())
+        }
+    }
+
     #[test]
     fn json_content_types_are_recognised() {
         assert!(is_json("application/json"));
@@ -206,7 +243,7 @@ mod tests {
             (&br#"{"agents": [{"depot": [0, 0]}], "tasks": [{"location": [1, 1]}], "options": [null, null]}"#[..], "/options"),
             (br#"{"agents": [[null, [0, 0]]], "tasks": [{"location": [1, 1]}]}"#, "/agents/0"),
         ] {
-            match decode(body, 10, 10) {
+            match decode(body, &limits(10, 10)) {
                 Err(ApiError::Invalid(e)) => assert_eq!(e[0].pointer, pointer),
                 other => panic!("{other:?}"),
             }
@@ -216,7 +253,7 @@ mod tests {
     #[test]
     fn size_caps_point_at_the_list() {
         let body = br#"{"agents": [{"depot": [0, 0]}, {"depot": [1, 1]}], "tasks": [{"location": [1, 1]}]}"#;
-        match decode(body, 1, 10) {
+        match decode(body, &limits(1, 10)) {
             Err(ApiError::Invalid(e)) => assert_eq!(e[0].pointer, "/agents"),
             other => panic!("{other:?}"),
         }

@@ -49,6 +49,8 @@ pub struct Limits {
     pub max_body_bytes: usize,
     pub max_agents: usize,
     pub max_tasks: usize,
+    /// The largest distance table an obstacle problem may need, in bytes.
+    pub max_table_bytes: u64,
     pub sync_max_tasks: usize,
     pub sync_time_limit: Duration,
     pub request_timeout: Duration,
@@ -62,6 +64,7 @@ impl Limits {
             max_body_bytes: c.max_body_bytes,
             max_agents: c.max_agents,
             max_tasks: c.max_tasks,
+            max_table_bytes: c.max_table_bytes,
             sync_max_tasks: c.sync_max_tasks,
             sync_time_limit: c.sync_time_limit(),
             request_timeout: c.request_timeout(),
