@@ -42,6 +42,8 @@ paths:
                 $ref: '#/components/examples/MatrixProblem'
               geographic:
                 $ref: '#/components/examples/GeographicProblem'
+              obstacles:
+                $ref: '#/components/examples/ObstacleProblem'
       responses:
         '202':
           description: Accepted; the job is queued.
@@ -503,11 +505,56 @@ components:
                   type: number
                   minimum: 0
                   maximum: 1000000000000
+        - type: object
+          description: |
+            Plane coordinates among polygonal obstacles: a distance is the length of the
+            shortest path that never enters a polygon's interior. Boundaries are free: a depot,
+            task or path may lie on an edge or touch a vertex (a point is on an edge when the
+            f64 orientation test says exactly so: axis-parallel edges, vertices). Polygons may
+            overlap; each must be simple, with at least 3 vertices in either order.
+
+            Without `resolution` the lengths are exact (the visibility graph of the polygon
+            vertices). With `resolution` r they come from any-angle search (Basic Theta*,
+            uniform-cost: one search per source reaches every node) over an 8-connected grid of
+            spacing r, so they are at least the exact lengths; where a gap is too narrow for the
+            grid, the exact length is used. The grid may have at most 4194304 points.
+
+            Answered 422 with a pointer: a depot or task strictly inside a polygon (e.g.
+            `/tasks/17/location`); one that free space does not connect to the region holding
+            the most depots and tasks (each such node is named); a polygon with fewer than 3
+            vertices, crossing edges, no area or a non-finite coordinate
+            (`/distance/polygons/3`); a non-positive `resolution`; and, naming `/distance`,
+            a problem whose (agents + tasks)² × 8-byte distance table exceeds the server's cap
+            (`MTSP_MAX_TABLE_BYTES`, default 128 MiB, which is 4096 nodes).
+
+            Each route of the solution carries its `path`.
+          additionalProperties: false
+          required: [type, polygons]
+          properties:
+            type:
+              const: obstacles
+            polygons:
+              type: array
+              description: Each polygon its vertices in order, as [x, y].
+              items:
+                type: array
+                minItems: 3
+                items:
+                  type: array
+                  minItems: 2
+                  maxItems: 2
+                  items:
+                    type: number
+            resolution:
+              type: [number, 'null']
+              exclusiveMinimum: 0
+              description: The grid spacing; omit it for exact distances.
     ProblemRequest:
       type: object
       description: |
         Rules beyond this schema, answered 422 with a pointer: agent ids unique, task ids
-        unique, and a `matrix` distance square with one row per node (agents, then tasks).
+        unique, a `matrix` distance square with one row per node (agents, then tasks), and
+        for `obstacles` the rules in its description.
       additionalProperties: false
       required: [agents, tasks]
       properties:
@@ -538,7 +585,10 @@ components:
       properties:
         phase:
           type: string
-          enum: [construct, search, improve, polish]
+          enum: [distances, construct, search, improve, polish]
+          description: >-
+            `distances` (obstacle problems) reports the distance table's build, before any
+            solution: `pass` counts the rows built and both costs are 0.
         pass:
           type: integer
           minimum: 0
@@ -604,6 +654,18 @@ components:
             type: string
         cost:
           type: number
+        path:
+          type: array
+          description: >-
+            Obstacle problems only (omitted otherwise): the waypoints of the whole route, from
+            the depot through every task in order and back, never entering an obstacle; its
+            length is `cost`. Empty for an idle agent.
+          items:
+            type: array
+            minItems: 2
+            maxItems: 2
+            items:
+              type: number
     Solution:
       type: object
       required: [max_cost, total_cost, routes, assignment, passes, moves_accepted, elapsed_ms, stop_reason, convergence]
@@ -851,6 +913,30 @@ components:
           time_limit_s: 2
         distance:
           type: geographic
+    ObstacleProblem:
+      summary: Two robots in a yard with a wall and a shed; each route comes with its path.
+      value:
+        agents:
+          - id: r1
+            depot: [0, 0]
+          - id: r2
+            depot: [10, 0]
+        tasks:
+          - id: a
+            location: [0, 8]
+          - id: b
+            location: [10, 8]
+          - id: c
+            location: [5, 9]
+          - id: d
+            location: [2, 2]
+        options:
+          time_limit_s: 1
+        distance:
+          type: obstacles
+          polygons:
+            - [[4, -2], [6, -2], [6, 6], [4, 6]]
+            - [[1, 3], [3, 3], [2, 5]]
     QueuedJob:
       value:
         id: 0b9e4c9e-7d5a-4a4e-9a53-2f0f1b2c3d4e

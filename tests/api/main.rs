@@ -2,6 +2,7 @@ mod boundary;
 mod errors;
 mod helpers;
 mod lifecycle;
+mod obstacles;
 mod openapi;
 mod router;
 mod shutdown;

@@ -143,7 +143,27 @@ fn the_request_examples_are_valid_problems() {
             }
         }
     }
-    assert!(n >= 3);
+    assert!(n >= 4);
+}
+
+#[test]
+fn the_phase_enum_names_every_phase() {
+    use mtsp::solver::progress::Phase::{self, *};
+    let every = [Distances, Construct, Search, Improve, Polish].map(|p: Phase| {
+        // Exhaustive, so that a new phase fails to compile here until the list has it.
+        match p {
+            Distances | Construct | Search | Improve | Polish => p.as_str(),
+        }
+    });
+    let spec = spec();
+    let listed: Vec<&str> = spec["components"]["schemas"]["Progress"]["properties"]["phase"]
+        ["enum"]
+        .as_sequence()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    assert_eq!(listed, every);
 }
 
 #[test]
