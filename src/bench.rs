@@ -8,7 +8,8 @@ use std::process::Command;
 
 use clap::{Args, ValueEnum};
 
-use crate::instances::generate::{generate, Layout};
+use crate::instances::generate::{generate, generate_obstacles, Layout};
+use crate::solver::distance::Distance;
 use crate::wire::{OptionsDto, ProblemDto};
 
 #[derive(Args, Debug)]
@@ -43,6 +44,8 @@ pub enum Suite {
     Set1,
     /// He & Hao Set II.
     Set2,
+    /// Obstacle distance tables: 100 × 500 among 20 polygons, exact against two grids.
+    Obstacles,
 }
 
 struct Run {
@@ -63,6 +66,7 @@ pub fn bench_command(args: BenchArgs) -> Result<(), String> {
         Suite::Mtsplib => instance_suite(&args, "mtsplib"),
         Suite::Set1 => instance_suite(&args, "hehao_set1"),
         Suite::Set2 => instance_suite(&args, "hehao_set2"),
+        Suite::Obstacles => obstacles_suite(&args, &dir),
     };
     let _ = std::fs::remove_dir_all(&dir);
     result
@@ -203,6 +207,81 @@ fn instance_suite(args: &BenchArgs, set: &str) -> Result<(), String> {
         print!(" | {:.2}% |", g.iter().sum::<f64>() / g.len().max(1) as f64);
     }
     println!();
+    Ok(())
+}
+
+/// The side of the obstacle benchmark's square, and its two grid spacings.
+const OBSTACLE_SIZE: f64 = 1000.0;
+const OBSTACLE_GRIDS: [f64; 2] = [10.0, 5.0];
+
+/// Times the table build in this process (the build is what differs between the methods),
+/// compares every grid length with the exact one, then solves each problem in a child.
+fn obstacles_suite(args: &BenchArgs, dir: &Path) -> Result<(), String> {
+    use crate::solver::distance::Metric;
+    use crate::solver::obstacles::Paths;
+    let (k, n, polygons) = (100, 500, 20);
+    println!("| method | table build (s, median) | mean excess over exact | max excess over exact | solve max_cost | solve time (s) | peak MiB |");
+    println!("|---|---|---|---|---|---|---|");
+    let methods: Vec<Option<f64>> = std::iter::once(None)
+        .chain(OBSTACLE_GRIDS.iter().map(|&r| Some(r)))
+        .collect();
+    let mut exact: Vec<Vec<f64>> = Vec::new();
+    for resolution in methods {
+        let (mut builds, mut excess, mut worst, mut solves) = (Vec::new(), 0.0, 0.0f64, Vec::new());
+        let mut pairs = 0usize;
+        for seed in 1..=args.seeds {
+            let problem = generate_obstacles(k, n, polygons, OBSTACLE_SIZE, resolution, seed);
+            let Distance::Obstacles(o) = problem.distance() else {
+                unreachable!("an obstacle problem")
+            };
+            eprintln!("bench: obstacles {resolution:?} seed {seed}: table");
+            let started = std::time::Instant::now();
+            let paths = Paths::new(o, problem.points());
+            let table = paths
+                .table(&|| false, &mut |_| false)
+                .ok_or("the build was not stopped")?;
+            builds.push(started.elapsed().as_secs_f64());
+            let nodes = problem.nodes();
+            let row: Vec<f64> = (0..nodes)
+                .flat_map(|a| (a + 1..nodes).map(move |b| (a, b)))
+                .map(|(a, b)| table.dist(a, b))
+                .collect();
+            match resolution {
+                None => exact.push(row),
+                Some(_) => {
+                    for (g, e) in row.iter().zip(&exact[seed as usize - 1]) {
+                        let x = g / e - 1.0;
+                        excess += x;
+                        worst = worst.max(x);
+                        pairs += 1;
+                    }
+                }
+            }
+            let tag = resolution.map_or("exact".to_string(), |r| format!("r{r}"));
+            let file = dir.join(format!("obstacles-{tag}-{seed}.json"));
+            let json = serde_json::to_string(&ProblemDto::from_problem(&problem, None))
+                .map_err(|e| e.to_string())?;
+            std::fs::write(&file, json).map_err(|e| e.to_string())?;
+            solves.push(run_child(&file, None, "fast", seed, None)?);
+        }
+        let name = resolution.map_or("visibility graph (exact)".to_string(), |r| {
+            format!("grid, r = {r} (any-angle)")
+        });
+        let (mean, max) = match resolution {
+            None => ("—".to_string(), "—".to_string()),
+            Some(_) => (
+                format!("{:.2}%", 100.0 * excess / pairs as f64),
+                format!("{:.2}%", 100.0 * worst),
+            ),
+        };
+        println!(
+            "| {name} | {:.3} | {mean} | {max} | {:.1} | {:.2} | {:.0} |",
+            median(builds.into_iter()),
+            median(solves.iter().map(|r| r.max)),
+            median(solves.iter().map(|r| r.seconds)),
+            median(solves.iter().map(|r| r.peak_mib)),
+        );
+    }
     Ok(())
 }
 

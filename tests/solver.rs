@@ -399,3 +399,42 @@ fn the_solver_knows_nothing_of_the_service_stack() {
     }
     assert!(files >= 10);
 }
+
+#[test]
+fn exact_obstacle_lengths_never_exceed_the_grid_on_random_polygons() {
+    use mtsp::instances::generate::generate_obstacles;
+    use mtsp::solver::distance::Metric;
+    use mtsp::solver::obstacles::Paths;
+    for seed in 1..=3 {
+        let exact = generate_obstacles(5, 40, 12, 100.0, None, seed);
+        let grid = generate_obstacles(5, 40, 12, 100.0, Some(1.0), seed);
+        let (Distance::Obstacles(e), Distance::Obstacles(g)) = (exact.distance(), grid.distance())
+        else {
+            unreachable!()
+        };
+        let te = Paths::new(e, exact.points())
+            .table(&|| false, &mut |_| false)
+            .unwrap();
+        let tg = Paths::new(g, grid.points())
+            .table(&|| false, &mut |_| false)
+            .unwrap();
+        for a in 0..exact.nodes() {
+            for b in a + 1..exact.nodes() {
+                let (de, dg) = (te.dist(a, b), tg.dist(a, b));
+                assert!(
+                    dg >= de * (1.0 - 1e-12),
+                    "seed {seed}, {a}–{b}: {dg} < {de}"
+                );
+                // Grid paths bend at lattice points, not at the corners: a couple of cells off.
+                assert!(dg <= de + 2.0, "seed {seed}, {a}–{b}: {dg} ≫ {de}");
+            }
+        }
+        let s = solve(
+            &exact,
+            &options(Algorithm::Fast, seed),
+            &mut Silent,
+            &StopSignal::new(),
+        );
+        assert_eq!(check(&exact, &s), Vec::<String>::new());
+    }
+}

@@ -3,7 +3,11 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use std::sync::Arc;
+
 use crate::solver::distance::Distance;
+use crate::solver::obstacles::geometry::containing;
+use crate::solver::obstacles::Obstacles;
 use crate::solver::problem::{Agent, Problem, Task};
 
 /// How tasks and depots are spread over the square.
@@ -64,6 +68,68 @@ pub fn generate(layout: Layout, agents: usize, tasks: usize, size: f64, seed: u6
     Problem::new(agents, tasks, Distance::Euclidean).expect("generated problems are valid")
 }
 
+/// A problem among `polygons` random convex obstacles in `[0, size]²`: polygons of 5 to 10
+/// vertices whose enclosing circles keep apart (so free space is connected), depots and tasks
+/// uniform in the free space. The same arguments always give the same problem.
+pub fn generate_obstacles(
+    agents: usize,
+    tasks: usize,
+    polygons: usize,
+    size: f64,
+    resolution: Option<f64>,
+    seed: u64,
+) -> Problem {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut circles: Vec<([f64; 2], f64)> = Vec::new();
+    let mut shapes = Vec::new();
+    while shapes.len() < polygons {
+        let c = [
+            size * (0.1 + 0.8 * rng.random::<f64>()),
+            size * (0.1 + 0.8 * rng.random::<f64>()),
+        ];
+        let r = size * (0.03 + 0.05 * rng.random::<f64>());
+        if circles
+            .iter()
+            .any(|&(d, q)| (c[0] - d[0]).hypot(c[1] - d[1]) < r + q + size * 0.01)
+        {
+            continue;
+        }
+        circles.push((c, r));
+        let mut angles: Vec<f64> = (0..rng.random_range(5..=10))
+            .map(|_| rng.random::<f64>() * std::f64::consts::TAU)
+            .collect();
+        angles.sort_by(f64::total_cmp);
+        angles.dedup();
+        shapes.push(
+            angles
+                .iter()
+                .map(|a| [c[0] + r * a.cos(), c[1] + r * a.sin()])
+                .collect::<Vec<_>>(),
+        );
+    }
+    let obstacles = Obstacles::new(shapes, resolution).expect("generated polygons are valid");
+    let free = |rng: &mut ChaCha8Rng| loop {
+        let p = [rng.random::<f64>() * size, rng.random::<f64>() * size];
+        if containing(obstacles.polygons(), p).is_none() {
+            return p;
+        }
+    };
+    let agents = (0..agents)
+        .map(|i| Agent {
+            id: format!("a{i}"),
+            depot: free(&mut rng),
+        })
+        .collect();
+    let tasks = (0..tasks)
+        .map(|i| Task {
+            id: format!("t{i}"),
+            location: free(&mut rng),
+        })
+        .collect();
+    Problem::new(agents, tasks, Distance::Obstacles(Arc::new(obstacles)))
+        .expect("generated problems are valid")
+}
+
 /// Two independent standard normal values (Box–Muller).
 fn gaussian_pair(rng: &mut ChaCha8Rng) -> (f64, f64) {
     let u: f64 = rng.random::<f64>().max(f64::MIN_POSITIVE);
@@ -89,6 +155,11 @@ mod tests {
                 .iter()
                 .all(|t| t.location.iter().all(|&c| (0.0..=100.0).contains(&c))));
         }
+        let a = generate_obstacles(3, 30, 5, 100.0, None, 4);
+        assert_eq!(
+            a.tasks(),
+            generate_obstacles(3, 30, 5, 100.0, None, 4).tasks()
+        );
         assert_ne!(
             generate(Layout::Uniform, 5, 10, 1.0, 1).tasks(),
             generate(Layout::Uniform, 5, 10, 1.0, 2).tasks()

@@ -99,24 +99,34 @@ impl Polygon {
             return false;
         }
         let mut cuts = vec![0.0, 1.0];
+        // The parameter ranges of edges the segment runs along: pieces there are boundary,
+        // though a computed midpoint may fall a rounding error inside.
+        let mut along: Vec<(f64, f64)> = Vec::new();
         let d = [q[0] - p[0], q[1] - p[1]];
         let len2 = d[0] * d[0] + d[1] * d[1];
+        let param = |a: [f64; 2]| ((a[0] - p[0]) * d[0] + (a[1] - p[1]) * d[1]) / len2;
         for (a, b) in self.edges() {
             let (o1, o2) = (orient(p, q, a), orient(p, q, b));
             if o1 * o2 < 0.0 && orient(a, b, p) * orient(a, b, q) < 0.0 {
                 return true;
             }
             if o1 == 0.0 && len2 > 0.0 {
-                let t = ((a[0] - p[0]) * d[0] + (a[1] - p[1]) * d[1]) / len2;
+                let t = param(a);
                 if t > 0.0 && t < 1.0 {
                     cuts.push(t);
+                }
+                if o2 == 0.0 {
+                    let (ta, tb) = (t, param(b));
+                    along.push((ta.min(tb), ta.max(tb)));
                 }
             }
         }
         cuts.sort_by(f64::total_cmp);
         cuts.windows(2).any(|w| {
             let t = (w[0] + w[1]) / 2.0;
-            w[1] > w[0] && self.strictly_contains([p[0] + t * d[0], p[1] + t * d[1]])
+            w[1] > w[0]
+                && !along.iter().any(|&(lo, hi)| lo <= t && t <= hi)
+                && self.strictly_contains([p[0] + t * d[0], p[1] + t * d[1]])
         })
     }
 }
@@ -208,6 +218,23 @@ mod tests {
             !visible(&polys, [0.0, 1.0], [5.0, 1.5]),
             "entering from the boundary"
         );
+    }
+
+    #[test]
+    fn slanted_edges_are_free_to_run_along() {
+        // Coordinates whose edge midpoints are not exactly on the edge in f64.
+        let poly = Polygon::new(vec![
+            [373.3601140667427, 729.1554891908072],
+            [404.147874556294, 741.6155448620833],
+            [351.9614353293617, 867.5664493702465],
+            [298.8438147078882, 770.9097828242711],
+        ]);
+        let polys = [poly.clone()];
+        for (a, b) in poly.edges() {
+            assert!(visible(&polys, a, b), "{a:?} → {b:?}");
+            assert!(visible(&polys, b, a), "{b:?} → {a:?}");
+        }
+        assert!(!visible(&polys, poly.vertices[0], poly.vertices[2]));
     }
 
     #[test]
