@@ -151,7 +151,7 @@ pub fn solve(
                 watch.building(rows, nodes)
             });
             let Some(table) = table else {
-                return unbuilt(problem, &paths, watch);
+                return unbuilt(problem, paths.exact(), watch);
             };
             // Exact shortest paths obey the triangle inequality; grid lengths need not.
             let space = match o.resolution() {
@@ -159,6 +159,7 @@ pub fn solve(
                 Some(_) => Space::Abstract,
             };
             let mut solution = run(&table, problem, options, watch, space);
+            let reconstructing = std::time::Instant::now();
             let k = problem.agents().len();
             let walks: Vec<Vec<usize>> = solution
                 .routes
@@ -168,6 +169,7 @@ pub fn solve(
             for (route, path) in solution.routes.iter_mut().zip(paths.walks(&walks)) {
                 route.path = path;
             }
+            solution.elapsed += reconstructing.elapsed();
             solution
         }
     }
@@ -185,8 +187,8 @@ fn walk(agent: usize, tasks: &[usize], k: usize) -> Vec<usize> {
 }
 
 /// The answer to a stop during the table build: a valid plan, not a good one (every task on
-/// the first agent, in input order), priced leg by leg with exact searches.
-fn unbuilt(problem: &Problem, paths: &Paths, watch: Watch) -> Solution {
+/// the first agent, in input order), its legs found by the exact method (fast, unlike a grid).
+fn unbuilt(problem: &Problem, paths: Paths, watch: Watch) -> Solution {
     let (k, n) = (problem.agents().len(), problem.tasks().len());
     let mut routes: Vec<Route> = (0..k)
         .map(|g| Route {
@@ -198,11 +200,12 @@ fn unbuilt(problem: &Problem, paths: &Paths, watch: Watch) -> Solution {
         .collect();
     let tasks: Vec<usize> = (0..n).collect();
     let w = walk(0, &tasks, k);
-    let cost = w
-        .windows(2)
-        .map(|leg| paths.legs(leg[0].min(leg[1]), &[leg[0].max(leg[1])])[0].0)
-        .sum();
     routes[0].path = paths.walks(&[w]).remove(0);
+    let cost = routes[0]
+        .path
+        .windows(2)
+        .map(|s| distance::euclidean(s[0], s[1]))
+        .sum();
     routes[0].tasks = tasks;
     routes[0].cost = cost;
     Solution {

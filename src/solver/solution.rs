@@ -31,6 +31,6 @@ pub struct Solution {
     /// The progress after each pass and phase.
     pub convergence: Vec<Progress>,
     /// A proved lower bound on `max_cost` (2 × the farthest task from its nearest depot), where
-    /// the metric makes it one (Euclidean distances).
+    /// the metric makes it one (Euclidean, geographic and exact obstacle distances).
     pub lower_bound: Option<f64>,
 }

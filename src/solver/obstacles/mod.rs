@@ -275,6 +275,14 @@ impl<'a> Paths<'a> {
         }
     }
 
+    /// The same nodes with the exact method only.
+    pub fn exact(self) -> Paths<'a> {
+        Paths {
+            lattice: None,
+            ..self
+        }
+    }
+
     /// Builds the symmetric table, entry (a, b) from the search at min(a, b), so that it equals
     /// the length of the path `legs` reconstructs. `report(rows done)` runs between steps of
     /// rows and stops the build by returning true; then there is no table.
