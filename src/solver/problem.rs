@@ -120,7 +120,8 @@ impl fmt::Display for ProblemError {
 const MAX_REPORTED_ERRORS: usize = 100;
 
 /// A validated problem: at least one agent and one task, finite coordinates, unique ids, and a
-/// distance definition that fits the node count.
+/// distance definition that fits the node count (with obstacles: every node in free space, and
+/// free space connecting them all).
 #[derive(Clone, Debug)]
 pub struct Problem {
     agents: Vec<Agent>,

@@ -789,6 +789,51 @@ mod tests {
     }
 
     #[test]
+    fn where_the_grid_cannot_pass_a_slit_the_exact_length_stands_in() {
+        // A walled yard whose only way out is a slit 0.1 high, between lattice lines.
+        let walls = vec![
+            rect(0.0, 0.0, 10.0, 1.0),
+            rect(0.0, 9.0, 10.0, 10.0),
+            rect(0.0, 0.0, 1.0, 10.0),
+            rect(9.0, 0.0, 10.0, 5.3),
+            rect(9.0, 5.4, 10.0, 10.0),
+        ];
+        let points = [[5.0, 5.0], [15.0, 5.35]];
+        let exact = table_of(&Obstacles::new(walls.clone(), None).unwrap(), &points);
+        let o = Obstacles::new(walls, Some(1.0)).unwrap();
+        let grid = table_of(&o, &points);
+        assert_eq!(grid.dist(0, 1), exact.dist(0, 1));
+        let (d, path) = Paths::new(&o, points.to_vec()).legs(0, &[1]).remove(0);
+        assert_eq!(d, exact.dist(0, 1));
+        for w in path.windows(2) {
+            assert!(visible(o.polygons(), w[0], w[1]), "{w:?}");
+        }
+    }
+
+    #[test]
+    fn the_checker_catches_paths_that_cut_through_skip_stops_or_misreport() {
+        let o = Obstacles::new(vec![rect(4.0, -3.0, 6.0, 3.0)], None).unwrap();
+        let p = problem(&[[0.0, 0.0]], &[[10.0, 0.0]], o).unwrap();
+        let s = solve(&p, &Options::default(), &mut Silent, &StopSignal::new());
+        assert_eq!(s.routes[0].cost, 24.0);
+        assert_eq!(check(&p, &s), Vec::<String>::new());
+        let faults = |edit: &dyn Fn(&mut crate::solver::solution::Route)| {
+            let mut bad = s.clone();
+            edit(&mut bad.routes[0]);
+            check(&p, &bad)
+        };
+        let through = faults(&|r| r.path = vec![[0.0, 0.0], [10.0, 0.0], [0.0, 0.0]]);
+        assert!(through.iter().any(|f| f.contains("crosses obstacle 0")), "{through:?}");
+        let skipped = faults(&|r| {
+            r.path = vec![[0.0, 0.0], [4.0, 3.0], [0.0, 0.0]];
+            r.cost = 10.0;
+        });
+        assert!(skipped.iter().any(|f| f.contains("misses the stop")), "{skipped:?}");
+        let misreported = faults(&|r| r.cost = 23.0);
+        assert!(misreported.iter().any(|f| f.contains("reported cost")), "{misreported:?}");
+    }
+
+    #[test]
     fn a_stop_during_the_table_still_returns_a_valid_plan() {
         let (polys, points) = scene();
         let o = Obstacles::new(polys, Some(0.2)).unwrap();
