@@ -751,6 +751,17 @@ mod tests {
     }
 
     #[test]
+    fn a_grid_too_fine_for_the_map_is_refused_at_the_resolution() {
+        let o = Obstacles::new(vec![rect(4.0, -3.0, 6.0, 3.0)], Some(1e-3)).unwrap();
+        let err = problem(&[[0.0, 0.0]], &[[1000.0, 1000.0]], o).unwrap_err();
+        assert_eq!(err.len(), 1);
+        assert!(
+            err[0].starts_with("distance.resolution: the grid would have"),
+            "{err:?}"
+        );
+    }
+
+    #[test]
     fn a_pocket_without_vertices_is_still_one_region() {
         // Four long bars crossing like '#': the middle square's corners are crossings only.
         let hash = vec![
@@ -823,14 +834,23 @@ mod tests {
             check(&p, &bad)
         };
         let through = faults(&|r| r.path = vec![[0.0, 0.0], [10.0, 0.0], [0.0, 0.0]]);
-        assert!(through.iter().any(|f| f.contains("crosses obstacle 0")), "{through:?}");
+        assert!(
+            through.iter().any(|f| f.contains("crosses obstacle 0")),
+            "{through:?}"
+        );
         let skipped = faults(&|r| {
             r.path = vec![[0.0, 0.0], [4.0, 3.0], [0.0, 0.0]];
             r.cost = 10.0;
         });
-        assert!(skipped.iter().any(|f| f.contains("misses the stop")), "{skipped:?}");
+        assert!(
+            skipped.iter().any(|f| f.contains("misses the stop")),
+            "{skipped:?}"
+        );
         let misreported = faults(&|r| r.cost = 23.0);
-        assert!(misreported.iter().any(|f| f.contains("reported cost")), "{misreported:?}");
+        assert!(
+            misreported.iter().any(|f| f.contains("reported cost")),
+            "{misreported:?}"
+        );
     }
 
     #[test]
