@@ -60,7 +60,7 @@ pub struct RouteLine {
 }
 
 impl Scene {
-    /// The scene of `solution`: straight legs from the depot through the tasks and back.
+    /// The scene of `solution`: its routes' legs (around the obstacles, where it has any).
     pub fn new(problem: &Problem, solution: &SolutionDto) -> Scene {
         let agent_ix: HashMap<&str, usize> = problem
             .agents()
@@ -88,10 +88,13 @@ impl Scene {
                     return None;
                 }
                 let depot = problem.agents()[agent].depot;
-                let path = once(depot)
-                    .chain(tasks.iter().map(|&t| problem.tasks()[t].location))
-                    .chain(once(depot))
-                    .collect();
+                // Obstacle routes carry the walk around the obstacles; others are straight legs.
+                let path = r.path.clone().unwrap_or_else(|| {
+                    once(depot)
+                        .chain(tasks.iter().map(|&t| problem.tasks()[t].location))
+                        .chain(once(depot))
+                        .collect()
+                });
                 Some(RouteLine {
                     agent,
                     tasks,
@@ -106,7 +109,10 @@ impl Scene {
             task_ids: problem.tasks().iter().map(|t| t.id.clone()).collect(),
             tasks: problem.tasks().iter().map(|t| t.location).collect(),
             routes,
-            polygons: Vec::new(),
+            polygons: match problem.distance() {
+                Distance::Obstacles(o) => o.polygons().iter().map(|p| p.vertices.clone()).collect(),
+                _ => Vec::new(),
+            },
             geographic: *problem.distance() == Distance::Geographic,
             max_cost: solution.max_cost,
             total_cost: solution.total_cost,

@@ -11,6 +11,10 @@ pub struct Route {
     pub tasks: Vec<usize>,
     /// The exact length of depot → tasks… → depot, summed in visiting order.
     pub cost: f64,
+    /// Obstacle problems only: the waypoints of the whole walk, from the depot through every
+    /// task in order back to the depot, so a robot can follow it; its length is `cost`.
+    /// Empty for other metrics and for idle agents.
+    pub path: Vec<[f64; 2]>,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -27,6 +31,6 @@ pub struct Solution {
     /// The progress after each pass and phase.
     pub convergence: Vec<Progress>,
     /// A proved lower bound on `max_cost` (2 × the farthest task from its nearest depot), where
-    /// the metric makes it one (Euclidean distances).
+    /// the metric makes it one (Euclidean, geographic and exact obstacle distances).
     pub lower_bound: Option<f64>,
 }

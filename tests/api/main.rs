@@ -3,6 +3,7 @@ mod browser;
 mod errors;
 mod helpers;
 mod lifecycle;
+mod obstacles;
 mod openapi;
 mod pictures;
 mod router;
