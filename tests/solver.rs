@@ -11,7 +11,8 @@ use mtsp::instances::{hehao, tsplib};
 use mtsp::solver::check::check;
 use mtsp::solver::distance::Distance;
 use mtsp::solver::problem::Problem;
-use mtsp::solver::progress::{Control, Progress, StopReason, StopSignal};
+use mtsp::solver::progress::{Control, Observer, Progress, StopReason, StopSignal};
+use mtsp::solver::solution::{Route, Solution};
 use mtsp::solver::{solve, Agent, Algorithm, Matrix, Options, Silent, Task};
 
 fn options(algorithm: Algorithm, seed: u64) -> Options {
@@ -272,6 +273,55 @@ fn progress_is_reported_and_the_best_max_never_rises_in_the_improvement_phase() 
     assert!(improve.windows(2).all(|w| w[1] <= w[0]), "{improve:?}");
     assert!(s.max_cost <= improve[0] + 1e-9);
     assert!(!s.convergence.is_empty());
+}
+
+/// Takes every plan offered, and counts the reports.
+#[derive(Default)]
+struct Plans {
+    reports: usize,
+    plans: Vec<Vec<Route>>,
+}
+
+impl Observer for Plans {
+    fn report(&mut self, _: &Progress) -> Control {
+        self.reports += 1;
+        Control::Continue
+    }
+
+    fn plan(&mut self, routes: &dyn Fn() -> Vec<Route>) {
+        self.plans.push(routes());
+    }
+}
+
+#[test]
+fn every_plan_offered_is_a_valid_partition_and_the_last_is_the_solution() {
+    for (layout, algorithm) in [
+        (Layout::Clustered, Algorithm::Fast),
+        (Layout::SingleDepot, Algorithm::Fast),
+        (Layout::Uniform, Algorithm::Paper),
+    ] {
+        let problem = generate(layout, 6, 150, 100.0, 2);
+        let mut observer = Plans::default();
+        let opts = Options {
+            iterations: Some(5_000),
+            ..options(algorithm, 1)
+        };
+        let s = solve(&problem, &opts, &mut observer, &StopSignal::new());
+        // Construction, at least one pass, the end; and a report before each plan.
+        assert!(observer.plans.len() >= 3, "{algorithm:?}");
+        assert!(observer.reports >= observer.plans.len());
+        for routes in &observer.plans {
+            let plan = Solution {
+                max_cost: routes.iter().map(|r| r.cost).fold(0.0, f64::max),
+                total_cost: routes.iter().map(|r| r.cost).sum(),
+                routes: routes.clone(),
+                ..s.clone()
+            };
+            let errors = check(&problem, &plan);
+            assert!(errors.is_empty(), "{layout:?} {algorithm:?}: {errors:?}");
+        }
+        assert_eq!(observer.plans.last(), Some(&s.routes), "{algorithm:?}");
+    }
 }
 
 /// The shared instances, when this checkout sits beside them.

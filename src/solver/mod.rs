@@ -197,7 +197,7 @@ fn run(
                 .map(|(g, tour)| route::two_opt_until(m, g, tour, &halt))
                 .collect();
             let mut plan = Plan::new(tours, costs, k + n);
-            watch.milestone(Phase::Construct, 0, &plan.loads);
+            watch.milestone_plan(Phase::Construct, 0, &plan.loads, &plan.tours);
             let (passes, stopped) =
                 search::paper::run(m, &cands, &mut plan, k, &mut rng, &mut watch);
             if stopped.is_none() {
@@ -227,7 +227,7 @@ fn run(
                 (tours, costs)
             };
             let mut plan = Plan::new(tours, costs, k + n);
-            watch.milestone(Phase::Construct, 0, &plan.loads);
+            watch.milestone_plan(Phase::Construct, 0, &plan.loads, &plan.tours);
             let mut fast = Fast::new(m, &cands, k, k + n);
             let (passes, mut stopped) = fast.run(&mut plan, &mut rng, &mut watch);
             if stopped.is_none() && (options.time_limit.is_some() || options.iterations.is_some()) {
@@ -278,7 +278,7 @@ fn finish(
         })
         .collect();
     let loads = objective::Loads::new(routes.iter().map(|r| r.cost).collect());
-    watch.milestone(Phase::Polish, passes, &loads);
+    watch.milestone_plan(Phase::Polish, passes, &loads, &plan.tours);
     let stop_reason = stopped.unwrap_or(StopReason::Converged);
     Solution {
         max_cost: routes.iter().map(|r| r.cost).fold(0.0, f64::max),

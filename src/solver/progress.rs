@@ -4,6 +4,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
+use super::solution::Route;
+
 /// Which stage of the solve a report comes from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Phase {
@@ -53,6 +55,12 @@ pub enum Control {
 /// Returning `Control::Stop` ends the solve at the next safe point, with the best solution so far.
 pub trait Observer {
     fn report(&mut self, progress: &Progress) -> Control;
+
+    /// Offered right after the reports that have a plan at hand (after construction, after each
+    /// pass, at each new best of the improvement phase, and last the final plan): that plan's
+    /// routes, numbered like a `Solution`'s. They are built only if `routes` is called, since a
+    /// large plan takes time to copy and most observers only want the costs.
+    fn plan(&mut self, _routes: &dyn Fn() -> Vec<Route>) {}
 }
 
 /// An observer that only listens.

@@ -5,6 +5,7 @@ use std::time::{Duration, Instant};
 
 use super::objective::Loads;
 use super::progress::{Control, Observer, Phase, Progress, StopReason, StopSignal};
+use super::solution::Route;
 
 /// How often reports are sent inside a long pass.
 const REPORT_EVERY: Duration = Duration::from_millis(100);
@@ -99,6 +100,19 @@ impl<'a> Watch<'a> {
         self.send(p)
     }
 
+    /// A milestone whose plan is at hand: reported, then offered to the observer.
+    pub fn milestone_plan(
+        &mut self,
+        phase: Phase,
+        pass: u32,
+        loads: &Loads,
+        tours: &[Vec<u32>],
+    ) -> Option<StopReason> {
+        let stopped = self.milestone(phase, pass, loads);
+        self.observer.plan(&|| routes(tours, loads.costs()));
+        stopped
+    }
+
     /// Reports if the last report is older than `REPORT_EVERY`, then polls.
     pub fn tick(&mut self, phase: Phase, pass: u32, loads: &Loads) -> Option<StopReason> {
         if self.last_report.elapsed() >= REPORT_EVERY {
@@ -133,5 +147,67 @@ impl<'a> Watch<'a> {
 
     pub fn into_curve(self) -> Vec<Progress> {
         self.curve
+    }
+}
+
+/// The routes of `tours` as a `Solution` numbers them: there are as many tours as agents, and
+/// nodes count the depots first.
+fn routes(tours: &[Vec<u32>], costs: &[f64]) -> Vec<Route> {
+    let k = tours.len();
+    tours
+        .iter()
+        .zip(costs)
+        .enumerate()
+        .map(|(agent, (tour, &cost))| Route {
+            agent,
+            tasks: tour.iter().map(|&node| node as usize - k).collect(),
+            cost,
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// What the observer heard, in order.
+    #[derive(Default)]
+    struct Log(Vec<String>);
+
+    impl Observer for Log {
+        fn report(&mut self, p: &Progress) -> Control {
+            self.0.push(format!("report {}", p.phase.as_str()));
+            Control::Continue
+        }
+
+        fn plan(&mut self, routes: &dyn Fn() -> Vec<Route>) {
+            self.0.push(format!("plan {:?}", routes()));
+        }
+    }
+
+    #[test]
+    fn a_plan_follows_its_report_with_task_indices_and_the_route_costs() {
+        let mut log = Log::default();
+        let stop = StopSignal::new();
+        let mut watch = Watch::new(None, None, &mut log, &stop);
+        // Three agents: nodes 0 to 2 are the depots, 3.. the tasks.
+        let tours = [vec![5, 3], vec![], vec![4]];
+        let loads = Loads::new(vec![5.0, 0.0, 2.0]);
+        watch.milestone_plan(Phase::Search, 1, &loads, &tours);
+        watch.milestone(Phase::Search, 2, &loads);
+        let route = |agent, tasks, cost| Route { agent, tasks, cost };
+        let expected = vec![
+            route(0, vec![2, 0], 5.0),
+            route(1, vec![], 0.0),
+            route(2, vec![1], 2.0),
+        ];
+        assert_eq!(
+            log.0,
+            [
+                "report search".to_string(),
+                format!("plan {expected:?}"),
+                "report search".to_string(),
+            ]
+        );
     }
 }

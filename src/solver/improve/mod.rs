@@ -291,7 +291,7 @@ pub fn improve<M: Metric>(
         // A new best is a point of the curve; otherwise report at the usual pace only, since
         // epochs of a small problem take microseconds.
         let stop = if last_better == epoch {
-            watch.milestone(Phase::Improve, epoch, &best_loads)
+            watch.milestone_plan(Phase::Improve, epoch, &best_loads, &best.0)
         } else {
             watch.tick(Phase::Improve, epoch, &best_loads)
         };

@@ -22,7 +22,7 @@ pub fn close_pass(
 ) -> Option<Option<StopReason>> {
     watch.moves += moved;
     plan.loads.resum();
-    if let Some(reason) = watch.milestone(Phase::Search, pass, &plan.loads) {
+    if let Some(reason) = watch.milestone_plan(Phase::Search, pass, &plan.loads, &plan.tours) {
         return Some(Some(reason));
     }
     (moved == 0).then_some(None)
