@@ -161,6 +161,13 @@ paths:
         one `event: done` (data: the final `Job`), and the stream ends. A new subscriber
         first gets the latest progress; with `Last-Event-ID` it gets the events after that
         id that the job still holds (the last 1024). Keep-alive comments while idle (every 15 s by default).
+
+        Between them, `event: plan` events (data: a `Plan`, the job's current plan: its best
+        after construction, after a pass, or at a new best of the improvement phase) without
+        an `id`, so `Last-Event-ID` always names a progress event. A plan is built at most about
+        twice a second (less often for plans that take long to build), and only the latest is
+        kept: every subscriber first gets the latest one there is (also on a resumed stream),
+        then each newer one, and the last before `done` is the solution's.
       parameters:
         - name: Last-Event-ID
           in: header
@@ -175,14 +182,15 @@ paths:
             text/event-stream:
               schema:
                 description: |
-                  Each event: `event` is `progress` (data: a `Progress` as JSON) or `done`
-                  (data: the final `Job` as JSON); `id` is the event's decimal number.
+                  Each event: `event` is `progress` (data: a `Progress` as JSON), `plan`
+                  (data: a `Plan` as JSON) or `done` (data: the final `Job` as JSON); `id` is
+                  the event's decimal number, absent on `plan` events.
                 type: object
                 required: [event, data]
                 properties:
                   event:
                     type: string
-                    enum: [progress, done]
+                    enum: [progress, plan, done]
                   id:
                     type: string
                     pattern: '^[0-9]+$'
@@ -193,6 +201,9 @@ paths:
                 event: progress
                 id: 1
                 data: {"phase":"construct","pass":0,"max_cost":250.1,"total_cost":712.4,"moves_accepted":0,"elapsed_ms":2}
+
+                event: plan
+                data: {"max_cost":250.1,"total_cost":712.4,"routes":[{"agent":"uav-1","tasks":["t-2","t-1"],"cost":250.1}, ...]}
 
                 event: done
                 id: 2
@@ -473,7 +484,8 @@ paths:
       description: |
         One self-contained HTML page (inline style and script; it fetches nothing from other
         sites): paste, upload or generate a problem, submit it, watch the convergence chart
-        from `/events`, cancel, see the routes when the job is done, and download the solution
+        and the route map from `/events` (the map follows the `plan` events), cancel, see the
+        solution's routes when the job is done, and download the solution
         as JSON or GeoJSON. It uses only the endpoints above.
       responses:
         '200':
@@ -700,6 +712,22 @@ components:
             type: string
         cost:
           type: number
+    Plan:
+      type: object
+      description: |
+        A running job's current plan, in the solution's form and ids: one route per agent (an
+        idle agent's empty), every task in exactly one, `max_cost` and `total_cost` from the
+        route costs.
+      required: [max_cost, total_cost, routes]
+      properties:
+        max_cost:
+          type: number
+        total_cost:
+          type: number
+        routes:
+          type: array
+          items:
+            $ref: '#/components/schemas/Route'
     Solution:
       type: object
       required: [max_cost, total_cost, routes, assignment, passes, moves_accepted, elapsed_ms, stop_reason, convergence]

@@ -339,6 +339,36 @@ pub struct RouteDto {
     pub cost: f64,
 }
 
+impl RouteDto {
+    fn new(problem: &Problem, r: &Route) -> RouteDto {
+        let tasks = problem.tasks();
+        RouteDto {
+            agent: problem.agents()[r.agent].id.clone(),
+            tasks: r.tasks.iter().map(|&t| tasks[t].id.clone()).collect(),
+            cost: r.cost,
+        }
+    }
+}
+
+/// A running job's latest plan, as its `plan` events carry it: the solution's routes and costs
+/// in the same form, so a client draws it the way it draws the solution.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+pub struct PlanDto {
+    pub max_cost: f64,
+    pub total_cost: f64,
+    pub routes: Vec<RouteDto>,
+}
+
+impl PlanDto {
+    pub fn new(problem: &Problem, routes: &[Route]) -> PlanDto {
+        PlanDto {
+            max_cost: routes.iter().map(|r| r.cost).fold(0.0, f64::max),
+            total_cost: routes.iter().map(|r| r.cost).sum(),
+            routes: routes.iter().map(|r| RouteDto::new(problem, r)).collect(),
+        }
+    }
+}
+
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 pub struct SolutionDto {
     pub max_cost: f64,
@@ -368,15 +398,7 @@ impl SolutionDto {
         SolutionDto {
             max_cost: s.max_cost,
             total_cost: s.total_cost,
-            routes: s
-                .routes
-                .iter()
-                .map(|r| RouteDto {
-                    agent: agents[r.agent].id.clone(),
-                    tasks: r.tasks.iter().map(|&t| tasks[t].id.clone()).collect(),
-                    cost: r.cost,
-                })
-                .collect(),
+            routes: s.routes.iter().map(|r| RouteDto::new(problem, r)).collect(),
             assignment,
             passes: s.passes,
             moves_accepted: s.moves_accepted,

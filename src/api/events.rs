@@ -2,7 +2,9 @@
 //!
 //! One `progress` event per report, with increasing ids; a client that reconnects with
 //! `Last-Event-ID` gets the events after it that the job still holds. A new subscriber first
-//! gets the latest state. The stream ends with one `done` event carrying the job resource.
+//! gets the latest state. Between them come `plan` events, the latest plan snapshot whenever it
+//! changes (the latest at once for a new subscriber); they carry no id, so that `Last-Event-ID`
+//! keeps naming a progress event. The stream ends with one `done` event carrying the job.
 
 use std::collections::VecDeque;
 use std::convert::Infallible;
@@ -40,6 +42,8 @@ struct Cursor {
     job: Arc<Job>,
     /// The last progress id sent; `None` before the first look (then only the latest is sent).
     seen: Option<u64>,
+    /// The number of the last plan sent (plans count from 1).
+    plans_seen: u64,
     pending: VecDeque<Event>,
     done: bool,
 }
@@ -58,6 +62,7 @@ pub fn stream(job: Arc<Job>, last: Option<u64>) -> impl Stream<Item = Result<Eve
         rx: job.subscribe(),
         job,
         seen: last,
+        plans_seen: 0,
         pending: VecDeque::new(),
         done: false,
     };
@@ -77,6 +82,11 @@ pub fn stream(job: Arc<Job>, last: Option<u64>) -> impl Stream<Item = Result<Eve
                 c.pending.push_back(json_event("progress", *id, p));
             }
             c.seen = Some(seen);
+            if let Some((number, plan)) = new.plan.filter(|(n, _)| *n > c.plans_seen) {
+                c.plans_seen = number;
+                c.pending
+                    .push_back(Event::default().event("plan").data(&*plan));
+            }
             if let Some((id, view)) = new.done {
                 c.pending.push_back(json_event("done", id, &view));
                 c.done = true;

@@ -11,7 +11,7 @@ use tokio::sync::watch;
 use super::{JobId, JobStatus, JobView};
 use crate::solver::problem::Problem;
 use crate::solver::progress::StopSignal;
-use crate::wire::{ProgressDto, SolutionDto};
+use crate::wire::{PlanDto, ProgressDto, SolutionDto};
 
 /// Progress events kept per job for replay; older ones are dropped.
 const HISTORY: usize = 1024;
@@ -48,6 +48,9 @@ struct State {
     /// Every progress report, thinned past `CURVE`: what the convergence picture draws.
     curve: Vec<ProgressDto>,
     last_event: u64,
+    /// The latest plan snapshot, as JSON, numbered from 1. One is kept, outside `history`, so
+    /// that plans never push progress out of the replay and a slow stream skips stale ones.
+    plan: Option<(u64, Arc<str>)>,
     solution: Option<Arc<SolutionDto>>,
 }
 
@@ -55,6 +58,8 @@ struct State {
 #[derive(Debug, Default)]
 pub struct JobEvents {
     pub progress: Vec<(u64, ProgressDto)>,
+    /// The latest plan snapshot with its number, which tells a stream whether it sent it.
+    pub plan: Option<(u64, Arc<str>)>,
     /// Set once the job is final: the id of the `done` event and the final resource.
     pub done: Option<(u64, JobView)>,
 }
@@ -89,6 +94,7 @@ impl Job {
                 history: VecDeque::new(),
                 curve: Vec::new(),
                 last_event: 0,
+                plan: None,
                 solution: None,
             }),
             version: watch::channel(0).0,
@@ -153,7 +159,7 @@ impl Job {
     }
 
     /// The events after `last` (an event id a client saw), or, with no `last`, the latest
-    /// progress only; and `done` if the job is final.
+    /// progress only; the latest plan; and `done` if the job is final.
     pub fn events_after(&self, last: Option<u64>) -> JobEvents {
         let s = self.state();
         let progress = match last {
@@ -169,7 +175,11 @@ impl Job {
             .status
             .is_final()
             .then(|| (s.last_event + 1, self.view_of(&s)));
-        JobEvents { progress, done }
+        JobEvents {
+            progress,
+            plan: s.plan.clone(),
+            done,
+        }
     }
 
     /// Returns true if and only if the job finished at least `ttl` before `now`.
@@ -234,6 +244,20 @@ impl Job {
             }
             s.curve.push(p.clone());
             s.history.push_back((id, p));
+        }
+        self.bump();
+    }
+
+    /// Replaces the latest plan. It is serialized here, on the solve's thread, once, rather
+    /// than by every stream on the async runtime: a large plan is megabytes of JSON.
+    pub(crate) fn set_plan(&self, plan: &PlanDto) {
+        let json: Arc<str> = serde_json::to_string(plan)
+            .expect("strings and numbers serialize")
+            .into();
+        {
+            let mut s = self.state();
+            let number = s.plan.as_ref().map_or(1, |(n, _)| n + 1);
+            s.plan = Some((number, json));
         }
         self.bump();
     }

@@ -4,9 +4,10 @@
 //! `SubmitError::QueueFull`), `get`/`list` read the store, `cancel` stops a job, `shutdown`
 //! drains the pool. Each job publishes its progress through a `tokio::sync::watch` channel
 //! (a version number) and keeps a bounded history, so an event stream can replay from any
-//! event id still held. This module knows the solver and tokio, never axum.
+//! event id still held, beside the latest snapshot of the plan. This module knows the solver and tokio, never axum.
 
 mod job;
+mod observer;
 mod pool;
 mod store;
 

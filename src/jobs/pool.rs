@@ -7,12 +7,12 @@ use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
+use super::observer::JobObserver;
 use super::store::Store;
 use super::{Job, JobId, JobStatus, JobView, Settings, Work};
 use crate::solver::problem::Problem;
-use crate::solver::progress::{Control, Progress};
 use crate::solver::Options;
-use crate::wire::{ProgressDto, SolutionDto};
+use crate::wire::SolutionDto;
 
 /// Why a job was not accepted.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
@@ -322,10 +322,7 @@ fn run(inner: &Inner, work: Work) {
     let started = Instant::now();
     let solve = inner.settings.solve;
     let outcome = catch_unwind(AssertUnwindSafe(|| {
-        let mut observer = |p: &Progress| {
-            job.report(ProgressDto::from(p));
-            Control::Continue
-        };
+        let mut observer = JobObserver::new(&job);
         let solution = solve(&problem, &options, &mut observer, &job.stop);
         SolutionDto::new(&problem, &solution)
     }))

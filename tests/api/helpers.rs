@@ -10,7 +10,7 @@ use mtsp::instances::generate::{generate, Layout};
 use mtsp::jobs::{JobStatus, JobView, Jobs};
 use mtsp::server::Server;
 use mtsp::solver::problem::{Agent, Problem, Task};
-use mtsp::wire::{ProblemDto, ProgressDto, SolutionDto};
+use mtsp::wire::{PlanDto, ProblemDto, ProgressDto, SolutionDto};
 use serde_json::Value;
 use tokio::net::TcpListener;
 
@@ -151,6 +151,8 @@ impl TestApp {
 #[derive(Debug, Default)]
 pub struct Events {
     pub progress: Vec<(u64, ProgressDto)>,
+    /// The `plan` events, with how many progress events came before each.
+    pub plans: Vec<(usize, PlanDto)>,
     pub done: Option<(u64, JobView)>,
     /// Events after `done` (there must be none).
     pub after_done: usize,
@@ -183,6 +185,14 @@ pub async fn read_events(res: reqwest::Response) -> Events {
                     id.expect("progress ids"),
                     serde_json::from_str(&data).unwrap(),
                 )),
+                Some("plan") => {
+                    assert_eq!(
+                        id, None,
+                        "plans carry no id, so Last-Event-ID names progress"
+                    );
+                    out.plans
+                        .push((out.progress.len(), serde_json::from_str(&data).unwrap()))
+                }
                 Some("done") => {
                     out.done = Some((id.expect("done id"), serde_json::from_str(&data).unwrap()))
                 }

@@ -70,6 +70,48 @@ async fn a_late_subscriber_gets_the_latest_state_then_done_and_can_resume() {
     assert!(resumed.done.is_some());
 }
 
+/// Asserts that `plan` serves every task of `p` exactly once, on agents of `p`.
+fn assert_partition(p: &mtsp::solver::problem::Problem, plan: &mtsp::wire::PlanDto) {
+    let agents: HashSet<&str> = p.agents().iter().map(|a| a.id.as_str()).collect();
+    let mut served: Vec<&str> = plan
+        .routes
+        .iter()
+        .inspect(|r| assert!(agents.contains(r.agent.as_str()), "{}", r.agent))
+        .flat_map(|r| r.tasks.iter().map(String::as_str))
+        .collect();
+    served.sort_unstable();
+    let mut tasks: Vec<&str> = p.tasks().iter().map(|t| t.id.as_str()).collect();
+    tasks.sort_unstable();
+    assert_eq!(served, tasks, "every task exactly once");
+}
+
+#[tokio::test]
+async fn a_running_job_streams_plans_that_partition_the_tasks_and_end_on_the_solution() {
+    let app = spawn_app().await;
+    let p = problem(5, 300, 4);
+    let id = app.submit(&body(&p, json!({"time_limit_s": 1}))).await;
+    let events = app.events(&id, Some(0)).await;
+    assert!(events.done.is_some());
+    assert_eq!(events.after_done, 0);
+    let (before, _) = events.plans.first().expect("a plan event");
+    assert!(*before < events.progress.len(), "a plan while the job ran");
+    for (_, plan) in &events.plans {
+        assert_partition(&p, plan);
+    }
+    let solution = app.solution(&id).await;
+    let (_, last) = events.plans.last().unwrap();
+    assert_eq!(last.routes, solution.routes, "the final plan is kept");
+    assert_eq!(
+        (last.max_cost, last.total_cost),
+        (solution.max_cost, solution.total_cost)
+    );
+    // A late subscriber gets the latest progress and that plan, then done.
+    let late = app.events(&id, None).await;
+    assert_eq!(late.progress.len(), 1);
+    assert_eq!(late.plans, [(1, last.clone())]);
+    assert!(late.done.is_some());
+}
+
 #[tokio::test]
 async fn cancelling_a_running_job_stops_it_and_keeps_the_best_so_far() {
     let app = spawn_app().await;
