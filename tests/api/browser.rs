@@ -1,7 +1,7 @@
 //! The page in a real browser: headless Chromium, driven over WebDriver by chromedriver, uses
 //! `GET /` of the real server as a person would (generate, submit, wait for the end, look at
-//! the map, cancel a long job, provoke an error) and leaves a screenshot in
-//! `<target dir>/artifacts/page.png`.
+//! the map, watch the routes of a running job, cancel a long job, provoke an error) and leaves
+//! a screenshot in `<target dir>/artifacts/page.png`.
 //!
 //! Without chromedriver the test says why and passes, except under CI (`CI` set), where a
 //! missing browser must fail rather than hide.
@@ -104,6 +104,16 @@ async fn count(browser: &Client, css: &str) -> usize {
     browser.find_all(Locator::Css(css)).await.unwrap().len()
 }
 
+async fn click(browser: &Client, id: &str) {
+    browser
+        .find(Locator::Id(id))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
+}
+
 async fn type_into(browser: &Client, css: &str, text: &str) {
     let input = browser.find(Locator::Css(css)).await.unwrap();
     input.clear().await.unwrap();
@@ -131,20 +141,8 @@ async fn the_page_solves_a_generated_problem_and_shows_its_routes() {
     type_into(&browser, "#agents", "6").await;
     type_into(&browser, "#tasks", "90").await;
     type_into(&browser, "#time-limit", "0.5").await;
-    browser
-        .find(Locator::Id("generate"))
-        .await
-        .unwrap()
-        .click()
-        .await
-        .unwrap();
-    browser
-        .find(Locator::Id("submit"))
-        .await
-        .unwrap()
-        .click()
-        .await
-        .unwrap();
+    click(&browser, "generate").await;
+    click(&browser, "submit").await;
     browser
         .wait()
         .at_most(Duration::from_secs(60))
@@ -205,38 +203,60 @@ async fn the_page_solves_a_generated_problem_and_shows_its_routes() {
     std::fs::create_dir_all(&artifacts).unwrap();
     std::fs::write(artifacts.join("page.png"), png).unwrap();
 
+    // A job of four seconds: its routes are on the map while it still runs. Status and map are
+    // read in one script, so the job cannot end between the two looks.
+    type_into(&browser, "#agents", "8").await;
+    type_into(&browser, "#tasks", "300").await;
+    type_into(&browser, "#time-limit", "4").await;
+    click(&browser, "generate").await;
+    click(&browser, "submit").await;
+    let started = Instant::now();
+    let (status, routes) = loop {
+        let seen: Value = browser
+            .execute(
+                "const map = document.getElementById('map');
+                 return [document.getElementById('status').dataset.state, map.dataset.state,
+                         map.querySelectorAll('path[data-route]').length];",
+                vec![],
+            )
+            .await
+            .unwrap();
+        if seen[1] == "live" {
+            break (seen[0].clone(), seen[2].as_u64().unwrap());
+        }
+        assert!(
+            started.elapsed() < Duration::from_secs(60),
+            "no routes on the map: {seen}"
+        );
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    };
+    assert_eq!(
+        status,
+        json!("running"),
+        "the routes came while the job ran"
+    );
+    assert!(routes > 0);
+    browser
+        .wait()
+        .at_most(Duration::from_secs(60))
+        .for_element(Locator::Css("#map[data-state='solved']"))
+        .await
+        .expect("then the solution");
+
     // A long job (big enough that it cannot stall before the click), cancelled from the page:
     // its best-so-far is drawn.
     type_into(&browser, "#agents", "100").await;
     type_into(&browser, "#tasks", "5000").await;
     type_into(&browser, "#time-limit", "60").await;
-    browser
-        .find(Locator::Id("generate"))
-        .await
-        .unwrap()
-        .click()
-        .await
-        .unwrap();
-    browser
-        .find(Locator::Id("submit"))
-        .await
-        .unwrap()
-        .click()
-        .await
-        .unwrap();
+    click(&browser, "generate").await;
+    click(&browser, "submit").await;
     browser
         .wait()
         .at_most(Duration::from_secs(30))
         .for_element(Locator::Css("#status[data-state='running']"))
         .await
         .expect("the job runs");
-    browser
-        .find(Locator::Id("cancel"))
-        .await
-        .unwrap()
-        .click()
-        .await
-        .unwrap();
+    click(&browser, "cancel").await;
     browser
         .wait()
         .at_most(Duration::from_secs(30))
@@ -263,13 +283,7 @@ async fn the_page_solves_a_generated_problem_and_shows_its_routes() {
         r#"{"agents": [{"depot": [0, 0]}], "tasks": [{"location": [1]}]}"#,
     )
     .await;
-    browser
-        .find(Locator::Id("submit"))
-        .await
-        .unwrap()
-        .click()
-        .await
-        .unwrap();
+    click(&browser, "submit").await;
     let field = browser
         .wait()
         .at_most(Duration::from_secs(10))
