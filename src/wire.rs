@@ -391,6 +391,41 @@ pub struct RouteDto {
     pub path: Option<Vec<[f64; 2]>>,
 }
 
+impl RouteDto {
+    /// The route in the problem's ids; its waypoints only with `path` (obstacle solutions).
+    fn new(problem: &Problem, r: &Route, path: bool) -> RouteDto {
+        let tasks = problem.tasks();
+        RouteDto {
+            agent: problem.agents()[r.agent].id.clone(),
+            tasks: r.tasks.iter().map(|&t| tasks[t].id.clone()).collect(),
+            cost: r.cost,
+            path: path.then(|| r.path.clone()),
+        }
+    }
+}
+
+/// A running job's latest plan, as its `plan` events carry it: the solution's routes and costs
+/// in the same form, so a client draws it the way it draws the solution.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+pub struct PlanDto {
+    pub max_cost: f64,
+    pub total_cost: f64,
+    pub routes: Vec<RouteDto>,
+}
+
+impl PlanDto {
+    pub fn new(problem: &Problem, routes: &[Route]) -> PlanDto {
+        PlanDto {
+            max_cost: routes.iter().map(|r| r.cost).fold(0.0, f64::max),
+            total_cost: routes.iter().map(|r| r.cost).sum(),
+            routes: routes
+                .iter()
+                .map(|r| RouteDto::new(problem, r, false))
+                .collect(),
+        }
+    }
+}
+
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 pub struct SolutionDto {
     pub max_cost: f64,
@@ -424,12 +459,7 @@ impl SolutionDto {
             routes: s
                 .routes
                 .iter()
-                .map(|r| RouteDto {
-                    agent: agents[r.agent].id.clone(),
-                    tasks: r.tasks.iter().map(|&t| tasks[t].id.clone()).collect(),
-                    cost: r.cost,
-                    path: obstacles.then(|| r.path.clone()),
-                })
+                .map(|r| RouteDto::new(problem, r, obstacles))
                 .collect(),
             assignment,
             passes: s.passes,
