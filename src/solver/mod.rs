@@ -26,6 +26,7 @@ mod split;
 mod three_opt;
 pub mod tour_opt;
 mod watch;
+mod work_queue;
 
 use std::time::Duration;
 

@@ -10,11 +10,10 @@
 //!
 //! Segments may be reversed, so this needs a symmetric metric.
 
-use std::collections::VecDeque;
-
 use super::distance::Metric;
 use super::neighbors::Candidates;
 use super::route::{noise, tour_cost};
+use super::work_queue::WorkQueue;
 
 /// Scratch space, sized once per solve.
 pub struct ThreeOpt {
@@ -23,11 +22,7 @@ pub struct ThreeOpt {
     next: Vec<u32>,
     /// Each task's index in `ext`.
     pos: Vec<u32>,
-    /// `member[node] == stamp` iff the node is a task of the route being optimised.
-    member: Vec<u32>,
-    queued: Vec<u32>,
-    stamp: u32,
-    queue: VecDeque<u32>,
+    work: WorkQueue,
 }
 
 /// A found move: the removed edges by their lower index in `ext`, the added ones as index pairs.
@@ -43,10 +38,7 @@ impl ThreeOpt {
             ext: Vec::new(),
             next: Vec::new(),
             pos: vec![0; nodes],
-            member: vec![0; nodes],
-            queued: vec![0; nodes],
-            stamp: 0,
-            queue: VecDeque::new(),
+            work: WorkQueue::new(nodes),
         }
     }
 
@@ -63,34 +55,25 @@ impl ThreeOpt {
         if tour.len() < 4 {
             return tour_cost(m, depot, tour);
         }
-        self.stamp = self.stamp.wrapping_add(1);
-        if self.stamp == 0 {
-            self.member.iter_mut().for_each(|s| *s = 0);
-            self.queued.iter_mut().for_each(|s| *s = 0);
-            self.stamp = 1;
-        }
+        self.work.begin(tour);
         self.ext.clear();
         self.ext.push(depot as u32);
         self.ext.extend_from_slice(tour);
         self.ext.push(depot as u32);
-        self.queue.clear();
         for (i, &t) in tour.iter().enumerate() {
             self.pos[t as usize] = i as u32 + 1;
-            self.member[t as usize] = self.stamp;
-            self.queued[t as usize] = self.stamp;
-            self.queue.push_back(t);
+            self.work.push(t as usize);
         }
         let eps = noise(tour_cost(m, depot, tour));
-        while let Some(t1) = self.queue.pop_front() {
-            self.queued[t1 as usize] = 0;
-            if let Some(mv) = self.find(m, cands, t1 as usize, eps) {
+        while let Some(t1) = self.work.pop() {
+            if let Some(mv) = self.find(m, cands, t1, eps) {
                 self.apply(&mv);
                 for &e in &mv.removed[..mv.depth] {
                     for node in [self.ext_node_at_old(e), self.ext_node_at_old(e + 1)] {
-                        self.enqueue(node);
+                        self.work.push(node);
                     }
                 }
-                self.enqueue(t1 as usize);
+                self.work.push(t1);
             }
         }
         tour.copy_from_slice(&self.ext[1..self.ext.len() - 1]);
@@ -103,16 +86,9 @@ impl ThreeOpt {
         self.next[e] as usize
     }
 
-    fn enqueue(&mut self, u: usize) {
-        if self.member[u] == self.stamp && self.queued[u] != self.stamp {
-            self.queued[u] = self.stamp;
-            self.queue.push_back(u as u32);
-        }
-    }
-
     /// The index of task `node` in `ext`, or `None` for nodes outside this route.
     fn index(&self, node: usize) -> Option<usize> {
-        (self.member[node] == self.stamp).then(|| self.pos[node] as usize)
+        self.work.is_member(node).then(|| self.pos[node] as usize)
     }
 
     /// The first improving move that starts by removing an edge at `t1`.

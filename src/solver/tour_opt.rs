@@ -2,11 +2,10 @@
 //! nearest-task lists, with a work queue so that re-optimising after a small change only looks
 //! near the change.
 
-use std::collections::VecDeque;
-
 use super::distance::Metric;
 use super::neighbors::Candidates;
 use super::route::{at, noise, reversal_extra, solve_exact, tour_cost, two_opt_gain, EXACT_MAX};
+use super::work_queue::WorkQueue;
 
 /// Tours up to this length try every other tour node as a move partner, not only the listed
 /// nearest tasks: complete neighbourhoods while they are cheap.
@@ -19,11 +18,7 @@ const OR_OPT_MAX: usize = 3;
 pub struct TourOpt {
     /// The extended position of each node in the tour being optimised.
     pos: Vec<u32>,
-    /// `member[node] == stamp` iff the node is in the tour being optimised.
-    member: Vec<u32>,
-    queued: Vec<u32>,
-    stamp: u32,
-    queue: VecDeque<u32>,
+    work: WorkQueue,
     partners: Vec<u32>,
 }
 
@@ -37,10 +32,7 @@ impl TourOpt {
     pub fn new(nodes: usize) -> TourOpt {
         TourOpt {
             pos: vec![0; nodes],
-            member: vec![0; nodes],
-            queued: vec![0; nodes],
-            stamp: 0,
-            queue: VecDeque::new(),
+            work: WorkQueue::new(nodes),
             partners: Vec::new(),
         }
     }
@@ -59,56 +51,36 @@ impl TourOpt {
         if tour.len() <= EXACT_MAX {
             return solve_exact(m, depot, tour);
         }
-        self.stamp = self.stamp.wrapping_add(1);
-        if self.stamp == 0 {
-            self.member.iter_mut().for_each(|s| *s = 0);
-            self.queued.iter_mut().for_each(|s| *s = 0);
-            self.stamp = 1;
-        }
+        self.work.begin(tour);
         for (i, &t) in tour.iter().enumerate() {
             self.pos[t as usize] = i as u32 + 1;
-            self.member[t as usize] = self.stamp;
         }
-        self.queue.clear();
         match seeds {
             Seeds::All => {
                 for &t in tour.iter() {
-                    self.enqueue(t as usize);
+                    self.work.push(t as usize);
                 }
             }
             Seeds::Only(nodes) => {
                 for &t in nodes {
-                    if self.member[t as usize] == self.stamp {
-                        self.enqueue(t as usize);
-                    }
+                    self.work.push(t as usize);
                 }
             }
         }
         let eps = noise(tour_cost(m, depot, tour));
-        while let Some(a) = self.queue.pop_front() {
-            let a = a as usize;
-            self.queued[a] = 0;
+        while let Some(a) = self.work.pop() {
             self.collect_partners(cands, tour, a);
             let touched = self
                 .try_two_opt(m, depot, tour, a, eps)
                 .or_else(|| self.try_or_opt(m, depot, tour, a, eps));
             if let Some(nodes) = touched {
                 for u in nodes {
-                    if u != depot && self.member[u] == self.stamp {
-                        self.enqueue(u);
-                    }
+                    self.work.push(u);
                 }
-                self.enqueue(a);
+                self.work.push(a);
             }
         }
         tour_cost(m, depot, tour)
-    }
-
-    fn enqueue(&mut self, u: usize) {
-        if self.queued[u] != self.stamp {
-            self.queued[u] = self.stamp;
-            self.queue.push_back(u as u32);
-        }
     }
 
     fn collect_partners(&mut self, cands: &Candidates, tour: &[u32], a: usize) {
@@ -117,14 +89,13 @@ impl TourOpt {
             self.partners
                 .extend(tour.iter().copied().filter(|&u| u as usize != a));
         } else {
-            let stamp = self.stamp;
-            let member = &self.member;
+            let work = &self.work;
             self.partners.extend(
                 cands
                     .tasks(a)
                     .iter()
                     .copied()
-                    .filter(|&u| member[u as usize] == stamp),
+                    .filter(|&u| work.is_member(u as usize)),
             );
         }
     }
