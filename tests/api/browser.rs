@@ -120,6 +120,15 @@ async fn type_into(browser: &Client, css: &str, text: &str) {
     input.send_keys(text).await.unwrap();
 }
 
+/// Fills in the generator's form, generates a problem and submits it.
+async fn submit_generated(browser: &Client, agents: &str, tasks: &str, time_limit: &str) {
+    type_into(browser, "#agents", agents).await;
+    type_into(browser, "#tasks", tasks).await;
+    type_into(browser, "#time-limit", time_limit).await;
+    click(browser, "generate").await;
+    click(browser, "submit").await;
+}
+
 #[tokio::test]
 async fn the_page_solves_a_generated_problem_and_shows_its_routes() {
     let Some(program) = find_program(&["chromedriver"]) else {
@@ -138,11 +147,7 @@ async fn the_page_solves_a_generated_problem_and_shows_its_routes() {
     let browser = driver.browser().await;
     browser.goto(&app.url("/")).await.unwrap();
 
-    type_into(&browser, "#agents", "6").await;
-    type_into(&browser, "#tasks", "90").await;
-    type_into(&browser, "#time-limit", "0.5").await;
-    click(&browser, "generate").await;
-    click(&browser, "submit").await;
+    submit_generated(&browser, "6", "90", "0.5").await;
     browser
         .wait()
         .at_most(Duration::from_secs(60))
@@ -205,11 +210,7 @@ async fn the_page_solves_a_generated_problem_and_shows_its_routes() {
 
     // A job of four seconds: its routes are on the map while it still runs. Status and map are
     // read in one script, so the job cannot end between the two looks.
-    type_into(&browser, "#agents", "8").await;
-    type_into(&browser, "#tasks", "300").await;
-    type_into(&browser, "#time-limit", "4").await;
-    click(&browser, "generate").await;
-    click(&browser, "submit").await;
+    submit_generated(&browser, "8", "300", "4").await;
     let started = Instant::now();
     let (status, routes) = loop {
         let seen: Value = browser
@@ -245,11 +246,7 @@ async fn the_page_solves_a_generated_problem_and_shows_its_routes() {
 
     // A long job (big enough that it cannot stall before the click), cancelled from the page:
     // its best-so-far is drawn.
-    type_into(&browser, "#agents", "100").await;
-    type_into(&browser, "#tasks", "5000").await;
-    type_into(&browser, "#time-limit", "60").await;
-    click(&browser, "generate").await;
-    click(&browser, "submit").await;
+    submit_generated(&browser, "100", "5000", "60").await;
     browser
         .wait()
         .at_most(Duration::from_secs(30))
