@@ -16,17 +16,19 @@ ENV CARGO_PROFILE_RELEASE_DEBUG=0 \
 
 # 1. Dependencies only: a dummy crate with the real manifest and lockfile.
 COPY Cargo.toml Cargo.lock ./
-RUN mkdir -p src benches \
+COPY crates/mtsp-solver/Cargo.toml crates/mtsp-solver/
+RUN mkdir -p src benches crates/mtsp-solver/src \
  && echo 'fn main() {}' > src/main.rs \
- && touch src/lib.rs \
+ && touch src/lib.rs crates/mtsp-solver/src/lib.rs \
  && echo 'fn main() {}' > benches/solve.rs \
  && cargo build --release --locked --bin mtsp \
  && rm -rf src benches target/release/mtsp target/release/deps/mtsp-* \
-           target/release/deps/libmtsp-* target/release/.fingerprint/mtsp-*
+           target/release/deps/libmtsp-* target/release/deps/libmtsp_solver-* \
+           target/release/.fingerprint/mtsp-*
 
 # 2. The real sources (the .dockerignore keeps target/ and .git out).
 COPY . .
-RUN touch src/main.rs src/lib.rs \
+RUN touch src/main.rs src/lib.rs crates/mtsp-solver/src/lib.rs \
  && cargo build --release --locked --bin mtsp \
  && install -m 0755 target/release/mtsp /usr/local/bin/mtsp \
  && /usr/local/bin/mtsp --version
@@ -44,7 +46,7 @@ ENV MTSP_LISTEN=0.0.0.0:8080
 USER 65532:65532
 EXPOSE 8080
 
-# `mtsp serve` drains in-flight work on SIGTERM (MTSP_SHUTDOWN_GRACE_S, 30 s by
+# `mtsp serve` drains in-flight work on SIGTERM (MTSP_SHUTDOWN_GRACE_S, 10 s by
 # default); give `docker stop` a longer timeout than that (compose does).
 STOPSIGNAL SIGTERM
 

@@ -8,9 +8,9 @@
 use std::time::Instant;
 
 use mtsp::instances::generate::{generate, Layout};
-use mtsp::solver::check::check;
-use mtsp::solver::progress::StopSignal;
-use mtsp::solver::{solve, Algorithm, Options, Silent};
+use mtsp_solver::check;
+use mtsp_solver::StopSignal;
+use mtsp_solver::{solve, Algorithm, Options, Silent};
 
 fn main() {
     if !std::env::args().any(|a| a == "--bench") {

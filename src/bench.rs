@@ -9,8 +9,8 @@ use std::process::Command;
 use clap::{Args, ValueEnum};
 
 use crate::instances::generate::{generate, generate_obstacles, Layout};
-use crate::solver::distance::Distance;
 use crate::wire::{OptionsDto, ProblemDto};
+use mtsp_solver::Distance;
 
 #[derive(Args, Debug)]
 pub struct BenchArgs {
@@ -217,8 +217,8 @@ const OBSTACLE_GRIDS: [f64; 2] = [10.0, 5.0];
 /// Times the table build in this process (the build is what differs between the methods),
 /// compares every grid length with the exact one, then solves each problem in a child.
 fn obstacles_suite(args: &BenchArgs, dir: &Path) -> Result<(), String> {
-    use crate::solver::distance::Metric;
-    use crate::solver::obstacles::Paths;
+    use mtsp_solver::metric::obstacles::Paths;
+    use mtsp_solver::Metric;
     let (k, n, polygons) = (100, 500, 20);
     println!("| method | table build (s, median) | mean excess over exact | max excess over exact | solve max_cost | solve time (s) | peak MiB |");
     println!("|---|---|---|---|---|---|---|");

@@ -8,10 +8,10 @@ use clap::{Args, ValueEnum};
 
 use crate::instances::generate::{generate, Layout};
 use crate::instances::{hehao, tsplib, ReadError};
-use crate::solver::problem::Problem;
-use crate::solver::progress::{Control, Progress, StopSignal};
-use crate::solver::{check, solve, Algorithm, Options};
 use crate::wire::{DecodeError, OptionsDto, ProblemDto, SolutionDto};
+use mtsp_solver::Problem;
+use mtsp_solver::{check, solve, Algorithm, Options};
+use mtsp_solver::{Control, Progress, StopSignal};
 
 #[derive(Args, Debug)]
 pub struct SolveArgs {
@@ -165,7 +165,7 @@ pub fn solve_command(args: SolveArgs) -> Result<(), CliError> {
         &StopSignal::new(),
     );
     reporter.finish();
-    let problems = check::check(&problem, &solution);
+    let problems = check(&problem, &solution);
     if !problems.is_empty() {
         return Err(CliError::Check(problems.join("; ")));
     }

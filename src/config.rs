@@ -22,7 +22,7 @@ pub const DEFAULT_MAX_TASKS: usize = 1_000_000;
 pub const DEFAULT_REQUEST_TIMEOUT_S: u64 = 60;
 pub const DEFAULT_SSE_KEEP_ALIVE_S: u64 = 15;
 /// 128 MiB: the distance table of 4096 nodes.
-pub const DEFAULT_MAX_TABLE_BYTES: u64 = crate::solver::obstacles::DEFAULT_MAX_TABLE_BYTES;
+pub const DEFAULT_MAX_TABLE_BYTES: u64 = mtsp_solver::metric::obstacles::DEFAULT_MAX_TABLE_BYTES;
 
 /// How log lines are written (to standard error).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum)]

@@ -9,8 +9,8 @@ use std::collections::HashMap;
 
 use serde_json::{json, Value};
 
-use crate::solver::problem::Problem;
 use crate::wire::SolutionDto;
+use mtsp_solver::Problem;
 
 /// Renders `solution` (of `problem`) as a FeatureCollection.
 pub fn feature_collection(problem: &Problem, solution: &SolutionDto) -> Value {
@@ -90,8 +90,8 @@ pub fn feature_collection(problem: &Problem, solution: &SolutionDto) -> Value {
 mod tests {
     use super::*;
     use crate::instances::generate::{generate, Layout};
-    use crate::solver::progress::StopSignal;
-    use crate::solver::{solve, Options, Silent};
+    use mtsp_solver::StopSignal;
+    use mtsp_solver::{solve, Options, Silent};
 
     #[test]
     fn one_line_per_busy_route_and_one_point_per_depot_and_task() {

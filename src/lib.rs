@@ -1,9 +1,11 @@
-//! mtsp: the min-max multi-depot multiple TSP, as a library and an HTTP service.
+//! mtsp: the min-max multi-depot multiple TSP as an HTTP service and a command line.
 //!
-//! Dependencies point one way: `api → jobs → solver`. `solver` is pure and synchronous; `jobs`
-//! runs solves on a blocking pool and keeps their state; `api` is the axum layer. `wire` holds the
-//! JSON forms shared by the API and the CLI; `instances` reads benchmark files and generates
-//! problems.
+//! Dependencies point one way: `api → jobs → mtsp_solver`. The solver is its own crate, pure and
+//! synchronous; `jobs` runs solves on a blocking pool and keeps their state; `api` is the axum
+//! layer. `wire` holds the JSON forms and the one decoder shared by the API and the CLI;
+//! `instances` reads benchmark files and generates problems.
+
+#![forbid(unsafe_code)]
 
 pub mod api;
 pub mod bench;
@@ -14,6 +16,5 @@ pub mod geojson;
 pub mod instances;
 pub mod jobs;
 pub mod server;
-pub mod solver;
 pub mod telemetry;
 pub mod wire;

@@ -29,7 +29,7 @@ impl Server {
             ttl: config.job_ttl(),
             default_time_limit: config.default_time_limit(),
             max_time_limit: config.max_time_limit(),
-            solve: crate::solver::solve,
+            solve: mtsp_solver::solve,
         });
         let state = AppState {
             jobs,

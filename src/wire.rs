@@ -10,12 +10,12 @@ use std::time::Duration;
 
 use serde::{Deserialize, Serialize};
 
-use crate::solver::distance::Distance;
-use crate::solver::obstacles::{table_bytes, Obstacles, DEFAULT_MAX_TABLE_BYTES};
-use crate::solver::problem::{FieldError, FieldPath, Problem, ProblemError};
-use crate::solver::progress::{Phase, Progress, StopReason};
-use crate::solver::solution::{Route, Solution};
-use crate::solver::{Agent, Algorithm, Matrix, Options, Task};
+use mtsp_solver::metric::obstacles::{table_bytes, Obstacles, DEFAULT_MAX_TABLE_BYTES};
+use mtsp_solver::Distance;
+use mtsp_solver::{Agent, Algorithm, Matrix, Options, Task};
+use mtsp_solver::{FieldError, FieldPath, Problem, ProblemError};
+use mtsp_solver::{Phase, Progress, StopReason};
+use mtsp_solver::{Route, Solution};
 
 /// The most candidate depots a task may have; more only slows the search.
 pub const MAX_NEIGHBORS: usize = 1000;

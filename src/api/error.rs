@@ -7,7 +7,7 @@ use axum::http::{header, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
 use serde::{Deserialize, Serialize};
 
-use crate::solver::problem::ProblemError;
+use mtsp_solver::ProblemError;
 
 pub const PROBLEM_JSON: &str = "application/problem+json";
 

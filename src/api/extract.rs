@@ -8,9 +8,9 @@ use axum::http::{header, StatusCode};
 
 use super::error::{ApiError, FieldProblem};
 use super::{AppState, Limits};
-use crate::solver::problem::Problem;
-use crate::solver::Options;
 use crate::wire::{DecodeError, DistanceDto, ProblemDto};
+use mtsp_solver::Options;
+use mtsp_solver::Problem;
 
 /// Bodies larger than this are decoded on a blocking thread, off the async workers.
 const DECODE_INLINE_MAX: usize = 64 * 1024;

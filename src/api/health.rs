@@ -11,9 +11,9 @@ use serde_json::{json, Value};
 use super::error::ApiError;
 use super::AppState;
 use crate::jobs::JobStatus;
-use crate::solver::distance::Distance;
-use crate::solver::problem::{Agent, Problem, Task};
-use crate::solver::Options;
+use mtsp_solver::Distance;
+use mtsp_solver::Options;
+use mtsp_solver::{Agent, Problem, Task};
 
 /// The contract, served as it is in the repository.
 pub const OPENAPI_YAML: &str = include_str!("../../openapi.yaml");

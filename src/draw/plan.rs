@@ -15,9 +15,9 @@ use svg::node::element::{Circle, Group, Path, Rectangle, Text, Title};
 use svg::Document;
 
 use super::{agent_colour, cost, px};
-use crate::solver::distance::Distance;
-use crate::solver::problem::Problem;
 use crate::wire::SolutionDto;
+use mtsp_solver::Distance;
+use mtsp_solver::Problem;
 
 /// The plot's width in px; its height follows the plan's aspect, up to the same.
 const PLOT: f64 = 960.0;
@@ -419,8 +419,8 @@ fn labels(scene: &Scene, canvas: &Canvas, style: &Style) -> Group {
 mod tests {
     use super::*;
     use crate::instances::generate::{generate, Layout};
-    use crate::solver::progress::StopSignal;
-    use crate::solver::{solve, Options, Silent};
+    use mtsp_solver::StopSignal;
+    use mtsp_solver::{solve, Options, Silent};
 
     fn plan(problem: &Problem) -> (SolutionDto, String) {
         let s = solve(

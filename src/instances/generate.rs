@@ -5,10 +5,10 @@ use rand_chacha::ChaCha8Rng;
 
 use std::sync::Arc;
 
-use crate::solver::distance::Distance;
-use crate::solver::obstacles::geometry::containing;
-use crate::solver::obstacles::Obstacles;
-use crate::solver::problem::{Agent, Problem, Task};
+use mtsp_solver::metric::obstacles::geometry::containing;
+use mtsp_solver::metric::obstacles::Obstacles;
+use mtsp_solver::Distance;
+use mtsp_solver::{Agent, Problem, Task};
 
 /// How tasks and depots are spread over the square.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

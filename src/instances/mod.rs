@@ -7,8 +7,8 @@ pub mod tsplib;
 
 use std::sync::Arc;
 
-use crate::solver::distance::{Distance, Matrix};
-use crate::solver::problem::{Agent, Problem, ProblemError, Task};
+use mtsp_solver::{Agent, Problem, ProblemError, Task};
+use mtsp_solver::{Distance, Matrix};
 
 /// How a benchmark file defines distances.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

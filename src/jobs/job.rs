@@ -9,9 +9,9 @@ use time::OffsetDateTime;
 use tokio::sync::watch;
 
 use super::{JobId, JobStatus, JobView};
-use crate::solver::problem::Problem;
-use crate::solver::progress::StopSignal;
 use crate::wire::{PlanDto, ProgressDto, SolutionDto};
+use mtsp_solver::Problem;
+use mtsp_solver::StopSignal;
 
 /// Progress events kept per job for replay; older ones are dropped.
 const HISTORY: usize = 1024;

@@ -19,11 +19,11 @@ use std::time::Duration;
 use serde::{Deserialize, Serialize};
 use time::OffsetDateTime;
 
-use crate::solver::problem::Problem;
-use crate::solver::progress::{Observer, StopSignal};
-use crate::solver::solution::Solution;
-use crate::solver::Options;
 use crate::wire::ProgressDto;
+use mtsp_solver::Options;
+use mtsp_solver::Problem;
+use mtsp_solver::Solution;
+use mtsp_solver::{Observer, StopSignal};
 
 pub use job::{Job, JobEvents};
 pub use pool::{Jobs, Page, SubmitError};
@@ -139,7 +139,7 @@ impl Default for Settings {
             ttl: Duration::from_secs(3600),
             default_time_limit: Duration::from_secs(30),
             max_time_limit: Duration::from_secs(600),
-            solve: crate::solver::solve,
+            solve: mtsp_solver::solve,
         }
     }
 }

@@ -4,9 +4,9 @@
 use std::time::{Duration, Instant};
 
 use super::Job;
-use crate::solver::progress::{Control, Observer, Phase, Progress};
-use crate::solver::solution::Route;
 use crate::wire::{PlanDto, ProgressDto};
+use mtsp_solver::Route;
+use mtsp_solver::{Control, Observer, Phase, Progress};
 
 /// The shortest time between two plan snapshots: a map redrawn twice a second looks live.
 const PLAN_EVERY: Duration = Duration::from_millis(500);

@@ -10,9 +10,9 @@ use std::time::{Duration, Instant};
 use super::observer::JobObserver;
 use super::store::Store;
 use super::{Job, JobId, JobStatus, JobView, Settings, Work};
-use crate::solver::problem::Problem;
-use crate::solver::Options;
 use crate::wire::SolutionDto;
+use mtsp_solver::Options;
+use mtsp_solver::Problem;
 
 /// Why a job was not accepted.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]

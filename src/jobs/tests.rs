@@ -2,7 +2,7 @@ use std::time::Duration;
 
 use super::*;
 use crate::instances::generate::{generate, Layout};
-use crate::solver::progress::StopSignal;
+use mtsp_solver::StopSignal;
 
 fn tiny() -> Problem {
     generate(Layout::Uniform, 2, 10, 100.0, 7)
@@ -26,7 +26,7 @@ fn until_stopped(p: &Problem, o: &Options, obs: &mut dyn Observer, stop: &StopSi
     while !stop.is_stopped() {
         std::thread::sleep(Duration::from_millis(5));
     }
-    crate::solver::solve(p, o, obs, &StopSignal::new())
+    mtsp_solver::solve(p, o, obs, &StopSignal::new())
 }
 
 async fn wait(job: &Job) {
@@ -107,7 +107,7 @@ fn time_limits_default_and_are_capped() {
 
 #[tokio::test]
 async fn events_replay_after_an_id_and_end_with_done() {
-    let jobs = Jobs::start(settings(crate::solver::solve));
+    let jobs = Jobs::start(settings(mtsp_solver::solve));
     let job = jobs.submit(tiny(), Options::default()).unwrap();
     wait(&job).await;
     let all = job.events_after(Some(0));
@@ -128,8 +128,8 @@ async fn events_replay_after_an_id_and_end_with_done() {
 /// Reports 3000 passes, then solves.
 fn chatty(p: &Problem, o: &Options, obs: &mut dyn Observer, stop: &StopSignal) -> Solution {
     for pass in 0..3000 {
-        obs.report(&crate::solver::progress::Progress {
-            phase: crate::solver::progress::Phase::Search,
+        obs.report(&mtsp_solver::Progress {
+            phase: mtsp_solver::Phase::Search,
             pass,
             max_cost: 3000.0 - pass as f64,
             total_cost: 9000.0,
@@ -137,12 +137,12 @@ fn chatty(p: &Problem, o: &Options, obs: &mut dyn Observer, stop: &StopSignal) -
             elapsed: Duration::from_millis(pass.into()),
         });
     }
-    crate::solver::solve(p, o, obs, stop)
+    mtsp_solver::solve(p, o, obs, stop)
 }
 
 #[tokio::test]
 async fn the_curve_keeps_every_report_then_thins_keeping_the_start_and_the_latest() {
-    let jobs = Jobs::start(settings(crate::solver::solve));
+    let jobs = Jobs::start(settings(mtsp_solver::solve));
     let job = jobs.submit(tiny(), Options::default()).unwrap();
     wait(&job).await;
     let replayed: Vec<ProgressDto> = job

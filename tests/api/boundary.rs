@@ -1,5 +1,5 @@
-//! The solver stays pure: nothing under `src/solver/` names the HTTP, async, JSON or logging
-//! crates.
+//! The layers stay apart: the solver crate depends on no HTTP, async, JSON or logging crate, and
+//! `jobs` knows no axum.
 
 use std::path::Path;
 
@@ -18,32 +18,34 @@ fn rust_files(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
     }
 }
 
+/// The solver's purity is Cargo's to enforce: its manifest names no service crate, so no file in
+/// it can use one. This keeps the manifest honest.
 #[test]
-fn the_solver_names_no_service_crate() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("src/solver");
-    let mut files = Vec::new();
-    rust_files(&root, &mut files);
-    assert!(files.len() > 5, "found the solver's files");
-    let mut found = Vec::new();
-    for file in files {
-        let text = std::fs::read_to_string(&file).unwrap();
-        for (n, line) in text.lines().enumerate() {
-            let words = line.split(|c: char| !(c.is_alphanumeric() || c == '_'));
-            for word in words {
-                if FORBIDDEN
-                    .iter()
-                    .any(|f| word == *f || word.starts_with(&format!("{f}_")))
-                {
-                    found.push(format!("{}:{}: {}", file.display(), n + 1, line.trim()));
-                }
-            }
+fn the_solver_crate_depends_on_no_service_crate() {
+    let manifest = Path::new(env!("CARGO_MANIFEST_DIR")).join("crates/mtsp-solver/Cargo.toml");
+    let text = std::fs::read_to_string(manifest).unwrap();
+    let mut section = "";
+    let mut deps = Vec::new();
+    for line in text.lines().map(str::trim) {
+        if line.starts_with('[') {
+            section = line;
+        } else if section.ends_with("dependencies]") && !line.is_empty() && !line.starts_with('#') {
+            deps.push(line.split(['=', ' ', '.']).next().unwrap().to_string());
         }
     }
     assert!(
-        found.is_empty(),
-        "the solver must stay pure:\n{}",
-        found.join("\n")
+        deps.iter().any(|d| d == "rayon"),
+        "read the dependencies: {deps:?}"
     );
+    let found: Vec<&String> = deps
+        .iter()
+        .filter(|d| {
+            FORBIDDEN.iter().any(|f| {
+                d == f || d.starts_with(&format!("{f}-")) || d.starts_with(&format!("{f}_"))
+            })
+        })
+        .collect();
+    assert!(found.is_empty(), "the solver must stay pure: {found:?}");
 }
 
 #[test]

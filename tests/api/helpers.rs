@@ -9,8 +9,8 @@ use mtsp::config::Config;
 use mtsp::instances::generate::{generate, Layout};
 use mtsp::jobs::{JobStatus, JobView, Jobs};
 use mtsp::server::Server;
-use mtsp::solver::problem::{Agent, Problem, Task};
 use mtsp::wire::{PlanDto, ProblemDto, ProgressDto, SolutionDto};
+use mtsp_solver::{Agent, Problem, Task};
 use serde_json::Value;
 use tokio::net::TcpListener;
 
@@ -254,6 +254,6 @@ pub fn big_problem() -> Problem {
 /// Checks a solution with the solver's own checker.
 pub fn assert_valid(problem: &Problem, s: &SolutionDto) {
     let sol = s.to_solution(problem).expect("ids are the problem's");
-    let errors = mtsp::solver::check::check(problem, &sol);
+    let errors = mtsp_solver::check(problem, &sol);
     assert!(errors.is_empty(), "{errors:?}");
 }

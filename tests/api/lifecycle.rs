@@ -71,7 +71,7 @@ async fn a_late_subscriber_gets_the_latest_state_then_done_and_can_resume() {
 }
 
 /// Asserts that `plan` serves every task of `p` exactly once, on agents of `p`.
-fn assert_partition(p: &mtsp::solver::problem::Problem, plan: &mtsp::wire::PlanDto) {
+fn assert_partition(p: &mtsp_solver::Problem, plan: &mtsp::wire::PlanDto) {
     let agents: HashSet<&str> = p.agents().iter().map(|a| a.id.as_str()).collect();
     let mut served: Vec<&str> = plan
         .routes

@@ -148,7 +148,7 @@ fn the_request_examples_are_valid_problems() {
 
 #[test]
 fn the_phase_enum_names_every_phase() {
-    use mtsp::solver::progress::Phase::{self, *};
+    use mtsp_solver::Phase::{self, *};
     let every = [Distances, Construct, Search, Improve, Polish].map(|p: Phase| {
         // Exhaustive, so that a new phase fails to compile here until the list has it.
         match p {

@@ -1,0 +1,208 @@
+//! Plans for agents that share one depot, as giant tours cut into trips.
+//!
+//! With one depot a plan is a giant tour cut into pieces, so a good single tour split exactly
+//! (`split`) is a good start: far better than the nearest-depot partition, which with one depot
+//! hands every task to one agent. Later, the routes of a plan chained nearest end to nearest
+//! start form a giant order in which neighbouring routes sit side by side; splitting it again can
+//! move a cut anywhere, handing the tail of one route to the next. Cutting at the old boundaries
+//! is one of the splits weighed, so the makespan found is never above the plan's.
+
+use crate::construct::greedy_edge::greedy_tour;
+use crate::construct::split::split;
+use crate::metric::neighbors::Candidates;
+use crate::metric::Metric;
+use crate::plan::objective::Objective;
+use crate::tour::local::{Seeds, TourOpt};
+use crate::tour::three_opt::ThreeOpt;
+use crate::tour::tour_cost;
+
+/// Whether every agent starts from the same place, which is when a split is a plan.
+pub fn shared_depot(m: &impl Metric, agents: usize) -> bool {
+    (1..agents).all(|a| m.dist(0, a) == 0.0 && m.dist(a, 0) == 0.0)
+}
+
+/// The tours laid end to end: from each route's end, the nearest unused route start, in either
+/// direction.
+fn chain(m: &impl Metric, tours: &[Vec<u32>]) -> Vec<u32> {
+    let mut left: Vec<&Vec<u32>> = tours.iter().filter(|t| !t.is_empty()).collect();
+    let mut order = Vec::with_capacity(tours.iter().map(Vec::len).sum());
+    while !left.is_empty() {
+        let (pick, reversed) = match order.last() {
+            None => (0, false),
+            Some(&end) => {
+                let mut best = (f64::INFINITY, 0, false);
+                for (i, t) in left.iter().enumerate() {
+                    let head = m.dist(end as usize, t[0] as usize);
+                    let tail = m.dist(end as usize, t[t.len() - 1] as usize);
+                    if head < best.0 {
+                        best = (head, i, false);
+                    }
+                    if tail < best.0 {
+                        best = (tail, i, true);
+                    }
+                }
+                (best.1, best.2)
+            }
+        };
+        let tour = left.swap_remove(pick);
+        if reversed {
+            order.extend(tour.iter().rev());
+        } else {
+            order.extend_from_slice(tour);
+        }
+    }
+    order
+}
+
+/// Rounds of re-cutting a fresh plan: each lets sectors trade their boundary tasks again.
+const SETTLE_ROUNDS: usize = 8;
+
+/// A plan for `agents` agents at depot 0's place serving tasks `agents..nodes`.
+///
+/// Two orders are cut: the greedy-edge tour of all tasks, optimised as one tour (best when
+/// routes are long, few and wind through the whole field), and, in the plane, the tasks by angle
+/// around the depot (petals, best when many routes each serve a sector). Each cut is settled by
+/// re-cutting its chained routes; the better plan wins.
+pub fn build(
+    m: &impl Metric,
+    cands: &Candidates,
+    opt: &mut TourOpt,
+    points: Option<&[[f64; 2]]>,
+    agents: usize,
+    nodes: usize,
+) -> (Vec<Vec<u32>>, Vec<f64>) {
+    let tasks: Vec<u32> = (agents as u32..nodes as u32).collect();
+    let mut order = greedy_tour(m, cands, 0, &tasks);
+    opt.optimize(m, cands, 0, &mut order, Seeds::All);
+    if m.symmetric() {
+        ThreeOpt::new(nodes).optimize(m, cands, 0, &mut order);
+    }
+    let first = cut(m, cands, opt, &order, agents);
+    let mut best = settle(m, cands, opt, first);
+    if let Some(points) = points {
+        let depot = points[0];
+        let angle = |t: u32| {
+            let p = points[t as usize];
+            (p[1] - depot[1]).atan2(p[0] - depot[0])
+        };
+        let mut order = tasks;
+        order.sort_by(|&a, &b| angle(a).total_cmp(&angle(b)).then(a.cmp(&b)));
+        let first = cut(m, cands, opt, &order, agents);
+        let petals = settle(m, cands, opt, first);
+        if objective(&petals.1).better_than(&objective(&best.1)) {
+            best = petals;
+        }
+    }
+    best
+}
+
+fn objective(costs: &[f64]) -> Objective {
+    Objective {
+        max: costs.iter().copied().fold(0.0, f64::max),
+        total: costs.iter().sum(),
+    }
+}
+
+/// Re-cuts a plan's chained routes while that improves it, for a few rounds.
+fn settle(
+    m: &impl Metric,
+    cands: &Candidates,
+    opt: &mut TourOpt,
+    mut plan: (Vec<Vec<u32>>, Vec<f64>),
+) -> (Vec<Vec<u32>>, Vec<f64>) {
+    for _ in 0..SETTLE_ROUNDS {
+        match resplit(m, cands, opt, &plan.0, objective(&plan.1)) {
+            Some(better) => plan = better,
+            None => break,
+        }
+    }
+    plan
+}
+
+/// Re-cuts `tours` (every agent at depot 0's place) and re-optimises the new trips; returns the
+/// new tours and costs when they beat `current`.
+pub fn resplit(
+    m: &impl Metric,
+    cands: &Candidates,
+    opt: &mut TourOpt,
+    tours: &[Vec<u32>],
+    current: Objective,
+) -> Option<(Vec<Vec<u32>>, Vec<f64>)> {
+    let order = chain(m, tours);
+    if order.is_empty() {
+        return None;
+    }
+    let (trips, costs) = cut(m, cands, opt, &order, tours.len());
+    let objective = Objective {
+        max: costs.iter().copied().fold(0.0, f64::max),
+        total: costs.iter().sum(),
+    };
+    objective.better_than(&current).then_some((trips, costs))
+}
+
+/// Splits `order` into trips for `agents` agents and optimises each trip.
+fn cut(
+    m: &impl Metric,
+    cands: &Candidates,
+    opt: &mut TourOpt,
+    order: &[u32],
+    agents: usize,
+) -> (Vec<Vec<u32>>, Vec<f64>) {
+    let mut trips = split(m, 0, order, agents);
+    trips.resize(agents, Vec::new());
+    let costs = trips
+        .iter_mut()
+        .enumerate()
+        .map(|(g, tour)| {
+            if tour.is_empty() {
+                0.0
+            } else {
+                opt.optimize(m, cands, g, tour, Seeds::All);
+                tour_cost(m, g, tour)
+            }
+        })
+        .collect();
+    (trips, costs)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::metric::Euclid;
+
+    #[test]
+    fn resplit_balances_a_lopsided_plan() {
+        // One depot (three agents on it), twelve tasks on a ring; agent 0 serves all of them.
+        let mut points = vec![[0.0, 0.0]; 3];
+        points.extend((0..12).map(|i| {
+            let a = i as f64 * std::f64::consts::PI / 6.0;
+            [10.0 * a.cos(), 10.0 * a.sin()]
+        }));
+        let m = Euclid::new(points.clone());
+        let cands = Candidates::planar(&points, 3, 3, 5);
+        let tours = vec![(3..15).collect::<Vec<u32>>(), vec![], vec![]];
+        let cost = tour_cost(&m, 0, &tours[0]);
+        let current = Objective {
+            max: cost,
+            total: cost,
+        };
+        let mut opt = TourOpt::new(15);
+        let (new, costs) = resplit(&m, &cands, &mut opt, &tours, current).expect("better");
+        let mut all: Vec<u32> = new.concat();
+        all.sort_unstable();
+        assert_eq!(all, (3..15).collect::<Vec<u32>>());
+        assert!(new.iter().all(|t| !t.is_empty()));
+        let max = costs.iter().copied().fold(0.0, f64::max);
+        assert!(max < 0.5 * cost, "{max} vs {cost}");
+        for (g, t) in new.iter().enumerate() {
+            assert!((tour_cost(&m, g, t) - costs[g]).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn separate_depots_are_not_shared() {
+        let m = Euclid::new(vec![[0.0, 0.0], [0.0, 0.0], [1.0, 0.0], [5.0, 5.0]]);
+        assert!(shared_depot(&m, 2));
+        assert!(!shared_depot(&m, 3));
+    }
+}

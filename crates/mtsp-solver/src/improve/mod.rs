@@ -1,0 +1,350 @@
+//! The time-bounded improvement phase: ruin and recreate with simulated annealing, run as
+//! independent seeded workers that share the best solution at fixed epochs.
+//!
+//! Each iteration removes strings of tasks near a seed (`ruin`), reinserts them where they cost
+//! least without pushing a route past the target (`recreate`), re-optimises the touched tours,
+//! and keeps the result by an annealing rule on a surrogate score. The score is the excess of
+//! every route over a target just below the best makespan, plus a small weight on the total:
+//! unlike the makespan itself it gives every route above the target a gradient, which is what
+//! gets the search off the plateau where only the longest route counts. The incumbent is still
+//! judged by the true lexicographic (max, total).
+
+mod recreate;
+mod ruin;
+
+use std::time::{Duration, Instant};
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+use crate::construct::giant;
+use crate::metric::neighbors::Candidates;
+use crate::metric::Metric;
+use crate::plan::objective::{Objective, RouteCosts};
+use crate::plan::Plan;
+use crate::progress::control::RunControl;
+use crate::progress::{Phase, StopReason, StopSignal};
+use crate::tour::all::{optimize_all, Depth};
+use crate::tour::local::{Seeds, TourOpt};
+
+/// Iterations each worker runs between two looks at the others.
+const EPOCH: u64 = 256;
+
+/// Every this many epochs, every worker restarts from the best solution found.
+const SYNC_EVERY: u32 = 8;
+
+/// The target sits this fraction below the worker's best makespan.
+const TARGET_GAP: f64 = 0.01;
+
+/// The weight of the total length in the score, against the excess over the target.
+const TOTAL_WEIGHT: f64 = 0.01;
+
+/// Start and end temperatures, as fractions of the starting makespan.
+const TEMPERATURE_START: f64 = 0.1;
+const TEMPERATURE_END: f64 = 0.0001;
+
+/// With no new best in this many epochs (and half of those run so far), the phase ends.
+const STALL_EPOCHS: u32 = 2000;
+
+/// Once the makespan equals the lower bound (it is optimal), only the total can still fall:
+/// the phase ends after this many epochs without a new best.
+const STALL_EPOCHS_AT_BOUND: u32 = 64;
+
+/// What bounds the phase.
+pub struct Budget<'a> {
+    pub stop: &'a StopSignal,
+    pub deadline: Option<Instant>,
+    pub iterations: Option<u64>,
+    pub threads: usize,
+    pub seed: u64,
+    /// A proved bound on the makespan, if the metric gives one.
+    pub lower_bound: Option<f64>,
+}
+
+/// One search thread's state: its current plan, its best, and scratch space.
+pub(super) struct Worker<'a, M: Metric> {
+    m: &'a M,
+    cands: &'a Candidates,
+    agents: usize,
+    plan: Plan,
+    opt: TourOpt,
+    /// Routes changed in this iteration, with their tours and costs before it.
+    saved: Vec<(usize, Vec<u32>, f64)>,
+    removed: Vec<u32>,
+    /// Nodes next to which tours changed, where re-optimisation starts looking.
+    dirty: Vec<u32>,
+    targets: Vec<u32>,
+    /// Routes with no task, which candidate lists alone might never offer a task again.
+    empty: std::collections::BTreeSet<u32>,
+    rng: ChaCha8Rng,
+    target: f64,
+    score: f64,
+    best: (Vec<Vec<u32>>, Vec<f64>),
+    best_objective: Objective,
+    iterations: u64,
+    accepted: u64,
+}
+
+impl<'a, M: Metric> Worker<'a, M> {
+    fn new(
+        m: &'a M,
+        cands: &'a Candidates,
+        agents: usize,
+        plan: &Plan,
+        seed: u64,
+    ) -> Worker<'a, M> {
+        let nodes = plan.route_of.len();
+        let mut w = Worker {
+            m,
+            cands,
+            agents,
+            plan: Plan::new(plan.tours.clone(), plan.loads.costs().to_vec(), nodes),
+            opt: TourOpt::new(nodes),
+            saved: Vec::new(),
+            removed: Vec::new(),
+            dirty: Vec::new(),
+            targets: Vec::new(),
+            empty: Default::default(),
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            target: 0.0,
+            score: 0.0,
+            best: (plan.tours.clone(), plan.loads.costs().to_vec()),
+            best_objective: plan.loads.objective(),
+            iterations: 0,
+            accepted: 0,
+        };
+        w.empty = empty_routes(&w.plan);
+        w.retarget();
+        w
+    }
+
+    /// Starts again from `tours` (the shared best).
+    fn reset(&mut self, tours: &[Vec<u32>], costs: &[f64]) {
+        let nodes = self.plan.route_of.len();
+        self.plan = Plan::new(tours.to_vec(), costs.to_vec(), nodes);
+        self.empty = empty_routes(&self.plan);
+        let objective = self.plan.loads.objective();
+        if objective.better_than(&self.best_objective) {
+            self.best = (tours.to_vec(), costs.to_vec());
+            self.best_objective = objective;
+        }
+        self.retarget();
+    }
+
+    /// Records whether route `r` is empty after a change.
+    pub(super) fn note_emptiness(&mut self, r: usize) {
+        if self.plan.tours[r].is_empty() {
+            self.empty.insert(r as u32);
+        } else {
+            self.empty.remove(&(r as u32));
+        }
+    }
+
+    fn retarget(&mut self) {
+        self.target = self.best_objective.max * (1.0 - TARGET_GAP);
+        self.score = self
+            .plan
+            .loads
+            .costs()
+            .iter()
+            .map(|&c| self.route_score(c))
+            .sum();
+    }
+
+    #[inline]
+    fn route_score(&self, cost: f64) -> f64 {
+        (cost - self.target).max(0.0) + TOTAL_WEIGHT * cost
+    }
+
+    pub(super) fn saved_index(&self, r: usize) -> Option<usize> {
+        self.saved.iter().position(|s| s.0 == r)
+    }
+
+    pub(super) fn save(&mut self, r: usize) {
+        if self.saved_index(r).is_none() {
+            self.saved
+                .push((r, self.plan.tours[r].clone(), self.plan.loads.cost(r)));
+        }
+    }
+
+    fn undo(&mut self) {
+        for (r, tour, cost) in self.saved.drain(..).rev() {
+            self.plan.tours[r] = tour;
+            self.plan.loads.set(r, cost);
+        }
+    }
+
+    /// One ruin-and-recreate step, kept or undone by the annealing rule at `temperature`.
+    fn iterate(&mut self, temperature: f64) {
+        self.saved.clear();
+        self.dirty.clear();
+        let mut rng = self.rng.clone();
+        self.ruin(&mut rng);
+        self.recreate(&mut rng, self.target);
+        for i in 0..self.saved.len() {
+            let r = self.saved[i].0;
+            let cost = self.opt.optimize(
+                self.m,
+                self.cands,
+                r,
+                &mut self.plan.tours[r],
+                Seeds::Only(&self.dirty),
+            );
+            self.plan.loads.set(r, cost);
+        }
+        let delta: f64 = self
+            .saved
+            .iter()
+            .map(|(r, _, old)| self.route_score(self.plan.loads.cost(*r)) - self.route_score(*old))
+            .sum();
+        let threshold = -temperature * rng.random::<f64>().max(f64::MIN_POSITIVE).ln();
+        self.rng = rng;
+        self.iterations += 1;
+        if delta < threshold {
+            self.accepted += 1;
+            for i in 0..self.saved.len() {
+                self.plan.reindex(self.saved[i].0);
+            }
+            self.score += delta;
+            let objective = self.plan.loads.objective();
+            if objective.better_than(&self.best_objective) {
+                self.best = (self.plan.tours.clone(), self.plan.loads.costs().to_vec());
+                self.best_objective = objective;
+                self.plan.loads.resum();
+                self.retarget();
+            }
+        } else {
+            let routes: Vec<usize> = self.saved.iter().map(|s| s.0).collect();
+            self.undo();
+            for r in routes {
+                self.plan.reindex(r);
+                self.note_emptiness(r);
+            }
+        }
+    }
+}
+
+fn empty_routes(plan: &Plan) -> std::collections::BTreeSet<u32> {
+    (0..plan.tours.len() as u32)
+        .filter(|&r| plan.tours[r as usize].is_empty())
+        .collect()
+}
+
+/// Runs the improvement phase on `plan` and returns the best plan found, with why it stopped
+/// (`None` when it ran out of iterations).
+pub fn improve<M: Metric>(
+    m: &M,
+    cands: &Candidates,
+    agents: usize,
+    plan: Plan,
+    budget: &Budget,
+    watch: &mut RunControl,
+) -> (Plan, Option<StopReason>) {
+    let nodes = plan.route_of.len();
+    if nodes - agents < 2 {
+        return (plan, None);
+    }
+    let shared = giant::shared_depot(m, agents);
+    let mut opt = TourOpt::new(nodes);
+    let start = Instant::now();
+    let span = budget.deadline.map(|d| d.saturating_duration_since(start));
+    let t0 = TEMPERATURE_START * plan.loads.max();
+    let t1 = TEMPERATURE_END * plan.loads.max();
+    let threads = budget.threads.max(1);
+    let mut workers: Vec<Worker<M>> = (0..threads)
+        .map(|i| {
+            let seed = budget.seed ^ (0x9E37_79B9_7F4A_7C15u64.wrapping_mul(i as u64 + 1));
+            Worker::new(m, cands, agents, &plan, seed)
+        })
+        .collect();
+    let mut best = (plan.tours.clone(), plan.loads.costs().to_vec());
+    let mut best_objective = plan.loads.objective();
+    let moves_before = watch.moves;
+    let mut epoch = 0u32;
+    let mut last_better = 0u32;
+    let mut last_polished = 0u32;
+    let reason = loop {
+        let done_iterations = workers[0].iterations;
+        let per_worker_cap = budget.iterations.map(|i| i.div_ceil(threads as u64));
+        let epoch_len =
+            per_worker_cap.map_or(EPOCH, |cap| EPOCH.min(cap.saturating_sub(done_iterations)));
+        if epoch_len == 0 {
+            break None;
+        }
+        let stop = budget.stop;
+        let deadline = budget.deadline;
+        workers.par_iter_mut().for_each(|w| {
+            for _ in 0..epoch_len {
+                if stop.is_stopped() || deadline.is_some_and(|d| Instant::now() >= d) {
+                    break;
+                }
+                let fraction = schedule(start, span, w.iterations, per_worker_cap);
+                let temperature = t0 * (t1 / t0).powf(fraction);
+                w.iterate(temperature);
+            }
+        });
+        epoch += 1;
+        for w in &workers {
+            if w.best_objective.better_than(&best_objective) {
+                best = w.best.clone();
+                best_objective = w.best_objective;
+                last_better = epoch;
+            }
+        }
+        let best_loads = RouteCosts::new(best.1.clone());
+        watch.moves = moves_before + workers.iter().map(|w| w.accepted).sum::<u64>();
+        // A new best is a point of the curve; otherwise report at the usual pace only, since
+        // epochs of a small problem take microseconds.
+        let stop = if last_better == epoch {
+            watch.milestone_plan(Phase::Improve, epoch, &best_loads, &best.0)
+        } else {
+            watch.tick(Phase::Improve, epoch, &best_loads)
+        };
+        if let Some(reason) = stop {
+            break Some(reason);
+        }
+        let at_bound = budget
+            .lower_bound
+            .is_some_and(|lb| best_objective.max <= lb * (1.0 + 1e-9));
+        if at_bound && epoch - last_better >= STALL_EPOCHS_AT_BOUND {
+            break Some(StopReason::LowerBound);
+        }
+        if epoch - last_better >= STALL_EPOCHS.max(epoch / 2) {
+            break Some(StopReason::Stalled);
+        }
+        if epoch % SYNC_EVERY == 0 {
+            if last_better > last_polished {
+                last_polished = epoch;
+                let mut tours = best.0.clone();
+                let costs = optimize_all(m, cands, &mut tours, nodes, Depth::Deep);
+                let polished = RouteCosts::new(costs.clone()).objective();
+                if polished.better_than(&best_objective) {
+                    best = (tours, costs);
+                    best_objective = polished;
+                    last_better = epoch;
+                }
+            }
+            if shared {
+                if let Some(better) = giant::resplit(m, cands, &mut opt, &best.0, best_objective) {
+                    best_objective = RouteCosts::new(better.1.clone()).objective();
+                    best = better;
+                    last_better = epoch;
+                }
+            }
+            for w in workers.iter_mut() {
+                w.reset(&best.0, &best.1);
+            }
+        }
+    };
+    (Plan::new(best.0, best.1, nodes), reason)
+}
+
+/// How far through the phase a worker is, from 0 to 1, by time or by iterations.
+fn schedule(start: Instant, span: Option<Duration>, iterations: u64, cap: Option<u64>) -> f64 {
+    let by_time = span.map_or(0.0, |s| {
+        start.elapsed().as_secs_f64() / s.as_secs_f64().max(1e-9)
+    });
+    let by_count = cap.map_or(0.0, |c| iterations as f64 / c.max(1) as f64);
+    by_time.max(by_count).clamp(0.0, 1.0)
+}

@@ -1,0 +1,4 @@
+//! The input and the answer: a validated `Problem` and the `Solution` the solver returns.
+
+pub mod problem;
+pub mod solution;

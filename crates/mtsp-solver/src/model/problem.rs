@@ -1,0 +1,364 @@
+//! The problem as the search sees it: built once, validated once.
+//!
+//! Nodes are numbered depots first, then tasks: agent `g` is node `g` and task `i` is node
+//! `k + i`. Every later stage indexes by these numbers and never re-validates.
+
+use std::fmt;
+
+use crate::metric::Distance;
+
+/// One agent: a name the caller chose and the depot its route starts and ends at.
+///
+/// Several agents may share a depot; the single-depot mTSP of the literature is the case where
+/// all of them do.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Agent {
+    pub id: String,
+    pub depot: [f64; 2],
+}
+
+/// One task: a name and the place an agent must visit.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Task {
+    pub id: String,
+    pub location: [f64; 2],
+}
+
+/// A step in the path to a field of the problem's input form.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Segment {
+    Key(&'static str),
+    Index(usize),
+}
+
+/// The path to the element an error is about, as in `tasks[17].location`.
+///
+/// It renders both as that dotted form and as a JSON pointer (`/tasks/17/location`), so the CLI
+/// and the HTTP API name the same element the same way.
+#[derive(Clone, Debug, PartialEq, Eq, Default)]
+pub struct FieldPath(pub Vec<Segment>);
+
+impl FieldPath {
+    pub fn new() -> FieldPath {
+        FieldPath(Vec::new())
+    }
+
+    pub fn key(mut self, key: &'static str) -> FieldPath {
+        self.0.push(Segment::Key(key));
+        self
+    }
+
+    pub fn index(mut self, index: usize) -> FieldPath {
+        self.0.push(Segment::Index(index));
+        self
+    }
+
+    /// Returns this path as an RFC 6901 JSON pointer.
+    pub fn pointer(&self) -> String {
+        let mut out = String::new();
+        for seg in &self.0 {
+            out.push('/');
+            match seg {
+                Segment::Key(k) => out.push_str(k),
+                Segment::Index(i) => out.push_str(&i.to_string()),
+            }
+        }
+        out
+    }
+}
+
+impl fmt::Display for FieldPath {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for (n, seg) in self.0.iter().enumerate() {
+            match seg {
+                Segment::Key(k) if n == 0 => write!(f, "{k}")?,
+                Segment::Key(k) => write!(f, ".{k}")?,
+                Segment::Index(i) => write!(f, "[{i}]")?,
+            }
+        }
+        Ok(())
+    }
+}
+
+/// What is wrong with one element of a problem.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{path}: {message}")]
+pub struct FieldError {
+    pub path: FieldPath,
+    pub message: String,
+}
+
+impl FieldError {
+    pub fn new(path: FieldPath, message: impl Into<String>) -> FieldError {
+        FieldError {
+            path,
+            message: message.into(),
+        }
+    }
+}
+
+/// Every reason a problem was refused, each naming its element.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub struct ProblemError {
+    pub errors: Vec<FieldError>,
+}
+
+impl fmt::Display for ProblemError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let shown: Vec<String> = self.errors.iter().take(5).map(|e| e.to_string()).collect();
+        write!(f, "{}", shown.join("; "))?;
+        if self.errors.len() > 5 {
+            write!(f, "; and {} more", self.errors.len() - 5)?;
+        }
+        Ok(())
+    }
+}
+
+/// At most this many field errors are collected: a huge bad body gets a useful answer, not a
+/// huge one.
+const MAX_REPORTED_ERRORS: usize = 100;
+
+/// A validated problem: at least one agent and one task, finite coordinates, unique ids, and a
+/// distance definition that fits the node count (with obstacles: every node in free space, and
+/// free space connecting them all).
+#[derive(Clone, Debug)]
+pub struct Problem {
+    agents: Vec<Agent>,
+    tasks: Vec<Task>,
+    distance: Distance,
+}
+
+impl Problem {
+    /// Validates and builds a problem. Fewer tasks than agents is legal: the extra agents stay
+    /// idle with cost 0.
+    pub fn new(
+        agents: Vec<Agent>,
+        tasks: Vec<Task>,
+        distance: Distance,
+    ) -> Result<Problem, ProblemError> {
+        let mut errors = Vec::new();
+        let mut push = |e: FieldError| {
+            if errors.len() < MAX_REPORTED_ERRORS {
+                errors.push(e);
+            }
+        };
+        if agents.is_empty() {
+            push(FieldError::new(
+                FieldPath::new().key("agents"),
+                "at least one agent is required",
+            ));
+        }
+        if tasks.is_empty() {
+            push(FieldError::new(
+                FieldPath::new().key("tasks"),
+                "at least one task is required",
+            ));
+        }
+        let mut seen = std::collections::HashMap::with_capacity(agents.len());
+        for (i, a) in agents.iter().enumerate() {
+            let path = FieldPath::new().key("agents").index(i);
+            if !a.depot.iter().all(|c| c.is_finite()) {
+                push(FieldError::new(
+                    path.clone().key("depot"),
+                    "not a finite number",
+                ));
+            }
+            if let Some(first) = seen.insert(a.id.as_str(), i) {
+                push(FieldError::new(
+                    path.key("id"),
+                    format!("duplicate id {:?} (first at agents[{first}])", a.id),
+                ));
+            }
+        }
+        let mut seen = std::collections::HashMap::with_capacity(tasks.len());
+        for (i, t) in tasks.iter().enumerate() {
+            let path = FieldPath::new().key("tasks").index(i);
+            if !t.location.iter().all(|c| c.is_finite()) {
+                push(FieldError::new(
+                    path.clone().key("location"),
+                    "not a finite number",
+                ));
+            }
+            if let Some(first) = seen.insert(t.id.as_str(), i) {
+                push(FieldError::new(
+                    path.key("id"),
+                    format!("duplicate id {:?} (first at tasks[{first}])", t.id),
+                ));
+            }
+        }
+        if let Err(e) = distance.validate(agents.len() + tasks.len()) {
+            e.into_iter().for_each(&mut push);
+        }
+        if distance == Distance::Geographic {
+            let depots = agents.iter().enumerate().map(|(i, a)| {
+                (
+                    FieldPath::new().key("agents").index(i).key("depot"),
+                    a.depot,
+                )
+            });
+            let places = tasks.iter().enumerate().map(|(i, t)| {
+                (
+                    FieldPath::new().key("tasks").index(i).key("location"),
+                    t.location,
+                )
+            });
+            for (path, [lon, lat]) in depots.chain(places) {
+                if !(-180.0..=180.0).contains(&lon) {
+                    push(FieldError::new(
+                        path,
+                        format!("longitude {lon} is outside [-180, 180]"),
+                    ));
+                } else if !(-90.0..=90.0).contains(&lat) {
+                    push(FieldError::new(
+                        path,
+                        format!("latitude {lat} is outside [-90, 90]"),
+                    ));
+                }
+            }
+        }
+        if let Distance::Obstacles(o) = &distance {
+            let points: Vec<[f64; 2]> = agents
+                .iter()
+                .map(|a| a.depot)
+                .chain(tasks.iter().map(|t| t.location))
+                .collect();
+            if points.iter().flatten().all(|c| c.is_finite()) {
+                let k = agents.len();
+                for (node, message) in o.check_nodes(&points) {
+                    push(FieldError::new(node_path(node, k), message));
+                }
+                if let Some(message) = o.check_grid(&points) {
+                    push(FieldError::new(
+                        FieldPath::new().key("distance").key("resolution"),
+                        message,
+                    ));
+                }
+            }
+        }
+        if errors.is_empty() {
+            Ok(Problem {
+                agents,
+                tasks,
+                distance,
+            })
+        } else {
+            Err(ProblemError { errors })
+        }
+    }
+
+    pub fn agents(&self) -> &[Agent] {
+        &self.agents
+    }
+
+    pub fn tasks(&self) -> &[Task] {
+        &self.tasks
+    }
+
+    pub fn distance(&self) -> &Distance {
+        &self.distance
+    }
+
+    /// The number of nodes: depots and tasks.
+    pub fn nodes(&self) -> usize {
+        self.agents.len() + self.tasks.len()
+    }
+
+    /// The node number of task `i`.
+    pub fn task_node(&self, i: usize) -> usize {
+        self.agents.len() + i
+    }
+
+    /// The plane coordinates of every node, depots first.
+    pub fn points(&self) -> Vec<[f64; 2]> {
+        self.agents
+            .iter()
+            .map(|a| a.depot)
+            .chain(self.tasks.iter().map(|t| t.location))
+            .collect()
+    }
+}
+
+/// The element that places node `node` (depots first, then tasks) when there are `k` agents.
+pub fn node_path(node: usize, k: usize) -> FieldPath {
+    if node < k {
+        FieldPath::new().key("agents").index(node).key("depot")
+    } else {
+        FieldPath::new()
+            .key("tasks")
+            .index(node - k)
+            .key("location")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn agent(id: &str, x: f64) -> Agent {
+        Agent {
+            id: id.into(),
+            depot: [x, 0.0],
+        }
+    }
+
+    fn task(id: &str, x: f64) -> Task {
+        Task {
+            id: id.into(),
+            location: [x, 1.0],
+        }
+    }
+
+    #[test]
+    fn a_valid_problem_is_built() {
+        let p = Problem::new(
+            vec![agent("a", 0.0)],
+            vec![task("t", 1.0)],
+            Distance::Euclidean,
+        )
+        .unwrap();
+        assert_eq!(p.nodes(), 2);
+        assert_eq!(p.task_node(0), 1);
+    }
+
+    #[test]
+    fn errors_name_the_element_in_both_forms() {
+        let err = Problem::new(
+            vec![agent("a", 0.0), agent("a", 1.0)],
+            vec![task("t", f64::NAN)],
+            Distance::Euclidean,
+        )
+        .unwrap_err();
+        let texts: Vec<String> = err.errors.iter().map(|e| e.to_string()).collect();
+        assert!(texts.contains(&"agents[1].id: duplicate id \"a\" (first at agents[0])".into()));
+        assert!(texts.contains(&"tasks[0].location: not a finite number".into()));
+        let pointers: Vec<String> = err.errors.iter().map(|e| e.path.pointer()).collect();
+        assert!(pointers.contains(&"/tasks/0/location".to_string()));
+    }
+
+    #[test]
+    fn geographic_coordinates_must_be_in_range() {
+        let err = Problem::new(
+            vec![agent("a", 200.0)],
+            vec![
+                task("t", 10.0),
+                Task {
+                    id: "u".into(),
+                    location: [0.0, 95.0],
+                },
+            ],
+            Distance::Geographic,
+        )
+        .unwrap_err();
+        let pointers: Vec<String> = err.errors.iter().map(|e| e.path.pointer()).collect();
+        assert_eq!(pointers, vec!["/agents/0/depot", "/tasks/1/location"]);
+        assert!(err.errors[0].message.contains("longitude"));
+        assert!(err.errors[1].message.contains("latitude"));
+    }
+
+    #[test]
+    fn empty_lists_are_refused() {
+        let err = Problem::new(vec![], vec![], Distance::Euclidean).unwrap_err();
+        assert_eq!(err.errors.len(), 2);
+        assert_eq!(err.errors[0].path.pointer(), "/agents");
+    }
+}

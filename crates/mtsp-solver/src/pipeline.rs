@@ -1,0 +1,174 @@
+//! The two pipelines after the distances are known: candidate lists, the first plan, the
+//! passes, the improvement phase and the polish, then the solution with costs recomputed.
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+use crate::construct::{giant, partition};
+use crate::improve;
+use crate::metric::neighbors::Candidates;
+use crate::metric::Metric;
+use crate::model::problem::Problem;
+use crate::model::solution::{Route, Solution};
+use crate::options::{Algorithm, Options};
+use crate::plan::objective::RouteCosts;
+use crate::plan::Plan;
+use crate::progress::control::RunControl;
+use crate::progress::{Phase, StopReason};
+use crate::search;
+use crate::search::fast::Fast;
+use crate::tour;
+use crate::tour::all::{optimize_all, Depth};
+use crate::tour::local::TourOpt;
+
+/// How many nearest tasks each task keeps as move partners in `fast`.
+const TASK_NEIGHBOURS: usize = 10;
+
+/// What the nodes' coordinates say about the metric.
+pub(crate) enum Space {
+    /// The plane: k-d trees on the coordinates, and the round-trip lower bound holds.
+    Plane,
+    /// The sphere, as unit vectors: k-d trees on those, and the lower bound holds.
+    Sphere(Vec<[f64; 3]>),
+    /// A table of shortest-path lengths: row scans, and the bound holds.
+    Paths,
+    /// A caller's matrix (or grid lengths): row scans, and no bound (the triangle inequality
+    /// need not hold).
+    Abstract,
+}
+
+/// Runs the chosen algorithm on metric `m`, whose properties `space` describes.
+pub(crate) fn run(
+    m: &impl Metric,
+    problem: &Problem,
+    options: &Options,
+    mut watch: RunControl,
+    space: Space,
+) -> Solution {
+    let k = problem.agents().len();
+    let n = problem.tasks().len();
+    let points = problem.points();
+    let task_neighbours = match options.algorithm {
+        Algorithm::Paper => 0,
+        Algorithm::Fast => TASK_NEIGHBOURS,
+    };
+    let cands = match &space {
+        Space::Plane => Candidates::planar(&points, k, options.neighbors, task_neighbours),
+        Space::Sphere(units) => Candidates::spatial(units, k, options.neighbors, task_neighbours),
+        Space::Paths | Space::Abstract => {
+            Candidates::scan(m, k, n, options.neighbors, task_neighbours)
+        }
+    };
+    let planar = matches!(space, Space::Plane);
+    let partition =
+        || partition::nearest_depot_partition(m, planar.then_some(&points[..]), k, n, &cands);
+    let lower_bound = (!matches!(space, Space::Abstract)).then(|| {
+        (0..n)
+            .map(|t| 2.0 * m.dist(cands.depots(t)[0] as usize, k + t))
+            .fold(0.0, f64::max)
+    });
+    let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
+
+    let (plan, passes, stopped) = match options.algorithm {
+        Algorithm::Paper => {
+            let mut tours = partition();
+            let halt = watch.halter();
+            let costs: Vec<f64> = tours
+                .par_iter_mut()
+                .enumerate()
+                .map(|(g, tour)| tour::two_opt_until(m, g, tour, &halt))
+                .collect();
+            let mut plan = Plan::new(tours, costs, k + n);
+            watch.milestone_plan(Phase::Construct, 0, &plan.loads, &plan.tours);
+            let (passes, stopped) =
+                search::paper::run(m, &cands, &mut plan, k, &mut rng, &mut watch);
+            if stopped.is_none() {
+                let halt = watch.halter();
+                for g in 0..k {
+                    let c = tour::two_opt_until(m, g, &mut plan.tours[g], &halt);
+                    plan.loads.set(g, c);
+                }
+            }
+            (plan, passes, stopped)
+        }
+        Algorithm::Fast => {
+            // One shared depot makes the partition useless (every task is nearest to every
+            // depot, so the first agent gets them all); a split giant tour is the start then.
+            let (tours, costs) = if giant::shared_depot(m, k) {
+                giant::build(
+                    m,
+                    &cands,
+                    &mut TourOpt::new(k + n),
+                    planar.then_some(&points[..]),
+                    k,
+                    k + n,
+                )
+            } else {
+                let mut tours = partition();
+                let costs = optimize_all(m, &cands, &mut tours, k + n, Depth::Quick);
+                (tours, costs)
+            };
+            let mut plan = Plan::new(tours, costs, k + n);
+            watch.milestone_plan(Phase::Construct, 0, &plan.loads, &plan.tours);
+            let mut fast = Fast::new(m, &cands, k, k + n);
+            let (passes, mut stopped) = fast.run(&mut plan, &mut rng, &mut watch);
+            if stopped.is_none() && (options.time_limit.is_some() || options.iterations.is_some()) {
+                let budget = improve::Budget {
+                    stop: watch.stop_signal(),
+                    deadline: watch.deadline(),
+                    iterations: options.iterations,
+                    threads: options.threads.unwrap_or_else(rayon::current_num_threads),
+                    seed: options.seed,
+                    lower_bound,
+                };
+                let (better, reason) = improve::improve(m, &cands, k, plan, &budget, &mut watch);
+                plan = better;
+                stopped = reason;
+            }
+            if !matches!(stopped, Some(StopReason::Cancelled)) {
+                let costs = optimize_all(m, &cands, &mut plan.tours, k + n, Depth::Deep);
+                plan = Plan::new(plan.tours, costs, k + n);
+            }
+            (plan, passes, stopped)
+        }
+    };
+    finish(m, plan, passes, stopped, watch, lower_bound)
+}
+
+/// Builds the solution with every cost recomputed from the final tours, in visiting order.
+fn finish(
+    m: &impl Metric,
+    plan: Plan,
+    passes: u32,
+    stopped: Option<StopReason>,
+    mut watch: RunControl,
+    lower_bound: Option<f64>,
+) -> Solution {
+    let k = plan.tours.len();
+    let routes: Vec<Route> = plan
+        .tours
+        .iter()
+        .enumerate()
+        .map(|(g, tour)| Route {
+            agent: g,
+            tasks: tour.iter().map(|&t| t as usize - k).collect(),
+            cost: tour::tour_cost(m, g, tour),
+            path: Vec::new(),
+        })
+        .collect();
+    let loads = RouteCosts::new(routes.iter().map(|r| r.cost).collect());
+    watch.milestone_plan(Phase::Polish, passes, &loads, &plan.tours);
+    let stop_reason = stopped.unwrap_or(StopReason::Converged);
+    Solution {
+        max_cost: routes.iter().map(|r| r.cost).fold(0.0, f64::max),
+        total_cost: routes.iter().map(|r| r.cost).sum(),
+        routes,
+        passes,
+        moves_accepted: watch.moves,
+        elapsed: watch.elapsed(),
+        stop_reason,
+        lower_bound,
+        convergence: watch.into_curve(),
+    }
+}

@@ -1,0 +1,273 @@
+//! The paper's search engineered to scale: the same passes of single-task migrations under the
+//! same strict lexicographic rule, with three changes.
+//!
+//! - A candidate move is priced in O(1) for the removal and O(K) for the cheapest insertion
+//!   instead of two full 2-opt runs; the estimate is an upper bound on the cost after
+//!   re-optimisation, so an estimated improvement is a real one.
+//! - Only the best candidate per task, and only when it improves or comes within
+//!   `TRIAL_SLACK` of improving, gets the exact re-optimisation (exact for tiny tours, else
+//!   2-opt and Or-opt near the change).
+//! - The candidate agents are the M nearest depots plus the agents serving the task's nearest
+//!   tasks, so that agents sharing a depot still see each other's work.
+
+use rand::seq::SliceRandom;
+use rand_chacha::ChaCha8Rng;
+
+use super::{close_pass, PassEnd};
+use crate::metric::neighbors::Candidates;
+use crate::metric::Metric;
+use crate::plan::objective::Objective;
+use crate::plan::Plan;
+use crate::progress::control::RunControl;
+use crate::progress::{Phase, StopReason};
+use crate::tour::local::{Seeds, TourOpt};
+
+/// A failed estimate within this fraction of the touched routes' length is still re-optimised
+/// and re-judged, since re-optimisation can only shorten it.
+const TRIAL_SLACK: f64 = 0.02;
+
+/// Tours longer than this price insertions only next to the task's nearest tasks.
+const FULL_SCAN_MAX: usize = 48;
+
+/// How many of a task's nearest tasks lend their agent as a candidate.
+const ROUTE_NEIGHBOURS: usize = 6;
+
+pub struct Fast<'a, M: Metric> {
+    pub m: &'a M,
+    pub cands: &'a Candidates,
+    pub agents: usize,
+    pub opt: TourOpt,
+    pub(super) trial_from: Vec<u32>,
+    pub(super) trial_to: Vec<u32>,
+    targets: Vec<u32>,
+    pub(super) pre_a: Vec<f64>,
+    pub(super) pre_b: Vec<f64>,
+}
+
+impl<'a, M: Metric> Fast<'a, M> {
+    pub fn new(m: &'a M, cands: &'a Candidates, agents: usize, nodes: usize) -> Fast<'a, M> {
+        Fast {
+            m,
+            cands,
+            agents,
+            opt: TourOpt::new(nodes),
+            trial_from: Vec::new(),
+            trial_to: Vec::new(),
+            targets: Vec::new(),
+            pre_a: Vec::new(),
+            pre_b: Vec::new(),
+        }
+    }
+
+    /// Runs passes until one accepts nothing or the watch stops it; returns the passes completed.
+    pub fn run(
+        &mut self,
+        plan: &mut Plan,
+        rng: &mut ChaCha8Rng,
+        watch: &mut RunControl,
+    ) -> (u32, Option<StopReason>) {
+        let tasks = plan.route_of.len() - self.agents;
+        let mut order: Vec<u32> = (self.agents..self.agents + tasks)
+            .map(|t| t as u32)
+            .collect();
+        let mut pass = 0;
+        loop {
+            if watch.passes_exhausted(pass) {
+                return (pass, watch.stopped());
+            }
+            order.shuffle(rng);
+            let mut moved = 0u64;
+            for (i, &t) in order.iter().enumerate() {
+                if i % 64 == 0 {
+                    if let Some(reason) = watch.tick(Phase::Search, pass, &plan.loads) {
+                        watch.moves += moved;
+                        return (pass, Some(reason));
+                    }
+                }
+                if self.migrate(plan, t as usize) || self.exchange(plan, t as usize) {
+                    moved += 1;
+                }
+            }
+            pass += 1;
+            match close_pass(watch, plan, pass, moved) {
+                PassEnd::Continue => {}
+                PassEnd::Converged => return (pass, None),
+                PassEnd::Stopped(reason) => return (pass, Some(reason)),
+            }
+        }
+    }
+
+    /// Moves task node `t` to the candidate agent that improves the plan most, if any does.
+    pub fn migrate(&mut self, plan: &mut Plan, t: usize) -> bool {
+        let m = self.m;
+        let r = plan.route_of[t] as usize;
+        let p = plan.pos[t] as usize;
+        let tour = &plan.tours[r];
+        let prev = if p == 0 { r } else { tour[p - 1] as usize };
+        let next = if p + 1 == tour.len() {
+            r
+        } else {
+            tour[p + 1] as usize
+        };
+        let cost_r = if tour.len() == 1 {
+            0.0
+        } else {
+            plan.loads.cost(r) + m.dist(prev, next) - m.dist(prev, t) - m.dist(t, next)
+        };
+        self.collect_targets(plan, t, r);
+        let current = plan.loads.objective();
+        let mut best: Option<(Objective, usize, usize, f64)> = None;
+        for k in 0..self.targets.len() {
+            let g = self.targets[k] as usize;
+            let (q, ins) = self.cheapest_insertion(plan, g, t);
+            let cost_g = plan.loads.cost(g) + ins;
+            let obj = plan.loads.after(r, cost_r, g, cost_g);
+            if best.is_none_or(|(b, ..)| obj.better_than(&b)) {
+                best = Some((obj, g, q, cost_g));
+            }
+        }
+        let Some((estimate, g, q, cost_g)) = best else {
+            return false;
+        };
+        let worth_trying = estimate.better_than(&current)
+            || (estimate.max <= current.max * (1.0 + TRIAL_SLACK)
+                && estimate.total - current.total < TRIAL_SLACK * (plan.loads.cost(r) + cost_g));
+        if !worth_trying {
+            return false;
+        }
+        self.trial_from.clear();
+        self.trial_from.extend_from_slice(&plan.tours[r]);
+        self.trial_from.remove(p);
+        self.trial_to.clear();
+        self.trial_to.extend_from_slice(&plan.tours[g]);
+        self.trial_to.insert(q, t as u32);
+        let seeds_from = [prev as u32, next as u32];
+        let c_from = self.opt.optimize(
+            m,
+            self.cands,
+            r,
+            &mut self.trial_from,
+            Seeds::Only(&seeds_from),
+        );
+        let c_to = self.opt.optimize(
+            m,
+            self.cands,
+            g,
+            &mut self.trial_to,
+            Seeds::Only(&[t as u32]),
+        );
+        if plan.loads.after(r, c_from, g, c_to).better_than(&current) {
+            plan.replace(r, &mut self.trial_from, c_from, g, &mut self.trial_to, c_to);
+            true
+        } else {
+            false
+        }
+    }
+
+    /// The agents `t` may move to: the nearest depots', then those serving its nearest tasks.
+    fn collect_targets(&mut self, plan: &Plan, t: usize, r: usize) {
+        self.targets.clear();
+        let near_routes = self
+            .cands
+            .tasks(t)
+            .iter()
+            .take(ROUTE_NEIGHBOURS)
+            .map(|&u| plan.route_of[u as usize]);
+        for g in self
+            .cands
+            .depots(t - self.agents)
+            .iter()
+            .copied()
+            .chain(near_routes)
+        {
+            if g as usize != r && !self.targets.contains(&g) {
+                self.targets.push(g);
+            }
+        }
+    }
+
+    /// The cheapest place to insert `t` into tour `g`: (index to insert at, added cost).
+    pub fn cheapest_insertion(&self, plan: &Plan, g: usize, t: usize) -> (usize, f64) {
+        let m = self.m;
+        let tour = &plan.tours[g];
+        let node = |i: usize| -> usize {
+            if i == 0 || i > tour.len() {
+                g
+            } else {
+                tour[i - 1] as usize
+            }
+        };
+        let added = |q: usize| {
+            let (u, v) = (node(q), node(q + 1));
+            m.dist(u, t) + m.dist(t, v) - m.dist(u, v)
+        };
+        let mut best = (0, f64::INFINITY);
+        let mut consider = |q: usize| {
+            let c = added(q);
+            if c < best.1 || (c == best.1 && q < best.0) {
+                best = (q, c);
+            }
+        };
+        if tour.len() <= FULL_SCAN_MAX {
+            (0..=tour.len()).for_each(&mut consider);
+        } else {
+            let mut any = false;
+            for &u in self.cands.tasks(t) {
+                if plan.route_of[u as usize] as usize == g {
+                    let e = plan.pos[u as usize] as usize + 1;
+                    consider(e - 1);
+                    consider(e);
+                    any = true;
+                }
+            }
+            if !any {
+                (0..=tour.len()).for_each(&mut consider);
+            }
+        }
+        best
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::metric::Euclid;
+    use crate::tour::tour_cost;
+    use proptest::prelude::*;
+
+    proptest! {
+        #[test]
+        fn the_relocate_price_equals_the_recomputed_cost_difference(
+            pts in prop::collection::vec((0.0..100.0f64, 0.0..100.0f64).prop_map(|(x, y)| [x, y]), 8..90),
+            pick in 0usize..1000,
+        ) {
+            // Two agents; tasks alternate between them in index order.
+            let k = 2;
+            let nodes = pts.len();
+            let m = Euclid::new(pts.clone());
+            let cands = Candidates::planar(&pts, k, 2, 6);
+            let tours: Vec<Vec<u32>> = (0..k)
+                .map(|g| (k..nodes).filter(|t| t % k == g).map(|t| t as u32).collect())
+                .collect();
+            let costs = tours.iter().enumerate().map(|(g, t)| tour_cost(&m, g, t)).collect();
+            let plan = Plan::new(tours, costs, nodes);
+            let fast = Fast::new(&m, &cands, k, nodes);
+            let t = k + pick % (nodes - k);
+            let r = plan.route_of[t] as usize;
+            let g = 1 - r;
+            let (q, added) = fast.cheapest_insertion(&plan, g, t);
+            let mut into = plan.tours[g].clone();
+            into.insert(q, t as u32);
+            let recomputed = tour_cost(&m, g, &into) - plan.loads.cost(g);
+            prop_assert!((recomputed - added).abs() < 1e-9, "{recomputed} vs {added}");
+            // No position is cheaper than the one chosen, for short tours scanned in full.
+            if plan.tours[g].len() <= FULL_SCAN_MAX {
+                for q2 in 0..=plan.tours[g].len() {
+                    let mut other = plan.tours[g].clone();
+                    other.insert(q2, t as u32);
+                    prop_assert!(tour_cost(&m, g, &other) >= tour_cost(&m, g, &into) - 1e-9);
+                }
+            }
+        }
+    }
+}

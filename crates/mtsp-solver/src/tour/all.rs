@@ -1,0 +1,44 @@
+//! Re-optimising every tour of a plan at once, in parallel.
+//!
+//! The result does not depend on the thread count: each tour is optimised on its own.
+
+use rayon::prelude::*;
+
+use crate::metric::neighbors::Candidates;
+use crate::metric::Metric;
+use crate::tour::local::{Seeds, TourOpt};
+use crate::tour::three_opt::ThreeOpt;
+
+/// How hard to work on each tour.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub enum Depth {
+    /// 2-opt and Or-opt: what the searches keep every route at.
+    Quick,
+    /// Then sequential 3-opt, where the metric is symmetric: for plans worth keeping.
+    Deep,
+}
+
+/// Optimises every tour in `tours` and returns their exact costs.
+pub fn optimize_all(
+    m: &impl Metric,
+    cands: &Candidates,
+    tours: &mut [Vec<u32>],
+    nodes: usize,
+    depth: Depth,
+) -> Vec<f64> {
+    let deep = depth == Depth::Deep && m.symmetric();
+    tours
+        .par_iter_mut()
+        .enumerate()
+        .map_init(
+            || (TourOpt::new(nodes), deep.then(|| ThreeOpt::new(nodes))),
+            |(quick, three), (g, tour)| {
+                let cost = quick.optimize(m, cands, g, tour, Seeds::All);
+                match three {
+                    Some(three) => three.optimize(m, cands, g, tour),
+                    None => cost,
+                }
+            },
+        )
+        .collect()
+}
