@@ -29,6 +29,10 @@ const MIN_WIDTH: f64 = 640.0;
 /// Up to these counts depots and tasks carry their ids; beyond, labels would only be noise.
 const LABEL_AGENTS: usize = 30;
 const LABEL_TASKS: usize = 40;
+/// The labels' font size in px, and a generous width of one of their characters in ems (a
+/// sans-serif averages about 0.55): enough to tell whether a label fits beside its marker.
+const LABEL_FONT: f64 = 11.0;
+const LABEL_EM: f64 = 0.6;
 
 /// What a plan picture shows, in the problem's own coordinates.
 pub struct Scene {
@@ -402,15 +406,21 @@ fn labels(scene: &Scene, canvas: &Canvas, style: &Style) -> Group {
         }));
     let mut group = Group::new()
         .set("class", "labels")
-        .set("font-size", 11)
+        .set("font-size", LABEL_FONT)
         .set("fill", "#333");
     for (&p, id) in shown {
         let (x, y) = canvas.at(p);
-        group = group.add(
+        let (x, y) = (f64::from(x), f64::from(y) - offset);
+        // A label goes right of its marker unless it would cross the right edge; then left.
+        let wide = LABEL_EM * LABEL_FONT * id.chars().count() as f64;
+        let text = if x + offset + wide <= canvas.width {
+            Text::new(id.as_str()).set("x", px(x + offset))
+        } else {
             Text::new(id.as_str())
-                .set("x", px(f64::from(x) + offset))
-                .set("y", px(f64::from(y) - offset)),
-        );
+                .set("x", px(x - offset))
+                .set("text-anchor", "end")
+        };
+        group = group.add(text.set("y", px(y)));
     }
     group
 }

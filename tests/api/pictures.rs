@@ -117,7 +117,7 @@ async fn a_running_job_has_a_curve_so_far_but_no_plan_yet() {
     assert!(points[0].1 >= 1, "{points:?}");
     assert!(text.contains("running"));
     assert_problem(&app, &format!("/v1/jobs/{id}/solution.svg"), 409).await;
-    assert_eq!(app.delete(&format!("/v1/jobs/{id}")).await.status(), 200);
+    assert_eq!(app.delete(&format!("/v1/jobs/{id}")).await.status(), 204);
 }
 
 #[tokio::test]
@@ -141,7 +141,75 @@ async fn the_page_is_served_whole_and_fetches_nothing_from_elsewhere() {
         .starts_with("text/html"));
     let page = res.text().await.unwrap();
     assert!(page.contains("<title>mtsp</title>"));
-    for outside in ["<script src", "<link", "https://", "@import"] {
+    for outside in ["<script src", "https://", "@import"] {
         assert!(!page.contains(outside), "{outside}");
     }
+    // The one link is the icon, from this server.
+    let links: Vec<&str> = page
+        .match_indices("<link")
+        .map(|(i, _)| &page[i..])
+        .collect();
+    assert_eq!(links.len(), 1);
+    assert!(links[0].starts_with(r#"<link rel="icon" href="/favicon.svg""#));
+    let res = app.get("/favicon.svg").await;
+    assert_eq!(res.status(), 200);
+    assert_eq!(res.headers()["content-type"], "image/svg+xml");
+    roxmltree::Document::parse(&res.text().await.unwrap()).expect("the icon is XML");
+}
+
+#[tokio::test]
+async fn labels_stay_inside_the_canvas_at_every_edge() {
+    let app = spawn_app().await;
+    // Depots at the four extremes, with long ids, so that a label beside each would cross an
+    // edge if nothing turned it inward.
+    let body = json!({
+        "agents": [
+            {"id": "agent-at-the-far-right", "depot": [100, 50]},
+            {"id": "agent-at-the-far-left", "depot": [0, 50]},
+            {"id": "agent-at-the-top", "depot": [50, 100]},
+            {"id": "agent-at-the-bottom", "depot": [50, 0]},
+        ],
+        "tasks": [
+            {"id": "task-right-edge", "location": [100, 20]},
+            {"id": "t-1", "location": [30, 30]},
+            {"id": "t-2", "location": [70, 70]},
+        ],
+    });
+    let id = app.submit(&body).await;
+    app.wait_final(&id).await;
+    let text = svg(&app, &format!("/v1/jobs/{id}/solution.svg")).await;
+    let doc = roxmltree::Document::parse(&text).unwrap();
+    let root = doc.root_element();
+    let number = |n: &roxmltree::Node, a: &str| -> f64 {
+        n.attribute(a)
+            .unwrap_or_else(|| panic!("{a} missing"))
+            .parse()
+            .unwrap()
+    };
+    let width = number(&root, "width");
+    let labels = doc
+        .descendants()
+        .find(|n| has_class(n, "labels"))
+        .expect("small plans are labelled");
+    let font: f64 = number(&labels, "font-size");
+    let mut seen = 0;
+    for label in labels.descendants().filter(|n| n.has_tag_name("text")) {
+        let name = label.text().unwrap();
+        // A generous width for a sans-serif font: 0.6 em per character.
+        let extent = 0.6 * font * name.chars().count() as f64;
+        let x = number(&label, "x");
+        let (from, to) = match label.attribute("text-anchor") {
+            Some("end") => (x - extent, x),
+            Some("middle") => (x - extent / 2.0, x + extent / 2.0),
+            _ => (x, x + extent),
+        };
+        assert!(
+            from >= 0.0 && to <= width,
+            "{name} spans {from:.1}..{to:.1} of {width}"
+        );
+        let y = number(&label, "y");
+        assert!(y - font >= 0.0, "{name} at y = {y}");
+        seen += 1;
+    }
+    assert_eq!(seen, 7, "every depot and task is labelled");
 }
