@@ -50,7 +50,8 @@ EXPOSE 8080
 # default); give `docker stop` a longer timeout than that (compose does).
 STOPSIGNAL SIGTERM
 
-# The binary checks itself: GET http://127.0.0.1:8080/healthz, exit 0 on 200.
+# The binary checks itself: GET /healthz on 127.0.0.1 at the port of MTSP_LISTEN
+# (MTSP_HEALTHCHECK_URL overrides the URL), exit 0 on 200.
 HEALTHCHECK --interval=10s --timeout=3s --start-period=10s --retries=3 \
     CMD ["/usr/local/bin/mtsp", "healthcheck"]
 

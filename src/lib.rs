@@ -13,6 +13,7 @@ pub mod cli;
 pub mod config;
 pub mod draw;
 pub mod geojson;
+pub mod healthcheck;
 pub mod instances;
 pub mod jobs;
 pub mod server;

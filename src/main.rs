@@ -1,3 +1,4 @@
+use std::net::SocketAddr;
 use std::process::ExitCode;
 use std::time::Duration;
 
@@ -25,14 +26,16 @@ enum Command {
     Bench(BenchArgs),
     /// Run the HTTP service (every flag also reads an MTSP_* environment variable).
     Serve(Config),
-    /// GET a URL and exit 0 if and only if it answers 200 (for container health checks).
+    /// GET the server's /healthz (or a URL) and exit 0 if and only if it answers 200 (for
+    /// container health checks).
     Healthcheck {
-        #[arg(
-            long,
-            env = "MTSP_HEALTHCHECK_URL",
-            default_value = "http://127.0.0.1:8080/healthz"
-        )]
-        url: String,
+        /// The URL to check [default: /healthz where --listen points].
+        #[arg(long, env = "MTSP_HEALTHCHECK_URL")]
+        url: Option<String>,
+        /// Where the server listens, as for `serve`; on 0.0.0.0 or [::] it is reached on
+        /// 127.0.0.1.
+        #[arg(long, env = "MTSP_LISTEN", default_value = mtsp::config::DEFAULT_LISTEN)]
+        listen: SocketAddr,
         /// Seconds to wait for the answer.
         #[arg(long, default_value_t = 5)]
         timeout_s: u64,
@@ -46,8 +49,15 @@ fn main() -> ExitCode {
         Command::Gen(args) => gen_command(args),
         Command::Bench(args) => bench_command(args).map_err(mtsp::cli::CliError::Usage),
         Command::Serve(config) => return serve(config),
-        Command::Healthcheck { url, timeout_s } => {
-            return match mtsp::server::healthcheck(&url, Duration::from_secs(timeout_s.max(1))) {
+        Command::Healthcheck {
+            url,
+            listen,
+            timeout_s,
+        } => {
+            let url = url
+                .filter(|u| !u.is_empty())
+                .unwrap_or_else(|| mtsp::healthcheck::url_for(listen));
+            return match mtsp::healthcheck::check(&url, Duration::from_secs(timeout_s.max(1))) {
                 Ok(()) => ExitCode::SUCCESS,
                 Err(e) => {
                     eprintln!("mtsp healthcheck: {e}");

@@ -1,9 +1,7 @@
-//! Running the service: state, router, the expiry sweeper and graceful shutdown; and the
-//! `healthcheck` client for container health checks.
+//! Running the service: state, router, the expiry sweeper and graceful shutdown.
 
 use std::future::Future;
-use std::io::{Read, Write};
-use std::net::{TcpStream, ToSocketAddrs};
+use std::io::Write;
 use std::sync::Arc;
 use std::time::Duration;
 
@@ -135,55 +133,4 @@ pub async fn serve(config: Config) -> std::io::Result<()> {
         "listening"
     );
     Server::new(config).run(listener, shutdown_signal()).await
-}
-
-/// `mtsp healthcheck`: a plain HTTP/1.1 GET; Ok if and only if the answer is 200.
-pub fn healthcheck(url: &str, timeout: Duration) -> Result<(), String> {
-    let rest = url
-        .strip_prefix("http://")
-        .ok_or_else(|| format!("only http:// URLs are supported: {url}"))?;
-    let (authority, path) = match rest.find('/') {
-        Some(i) => (&rest[..i], &rest[i..]),
-        None => (rest, "/"),
-    };
-    let with_port = if authority.contains(':') {
-        authority.to_string()
-    } else {
-        format!("{authority}:80")
-    };
-    let addr = with_port
-        .to_socket_addrs()
-        .map_err(|e| format!("{authority}: {e}"))?
-        .next()
-        .ok_or_else(|| format!("{authority}: no address"))?;
-    let mut stream =
-        TcpStream::connect_timeout(&addr, timeout).map_err(|e| format!("{addr}: {e}"))?;
-    stream
-        .set_read_timeout(Some(timeout))
-        .and_then(|_| stream.set_write_timeout(Some(timeout)))
-        .map_err(|e| e.to_string())?;
-    write!(
-        stream,
-        "GET {path} HTTP/1.1\r\nHost: {authority}\r\nConnection: close\r\nUser-Agent: mtsp-healthcheck\r\n\r\n"
-    )
-    .map_err(|e| e.to_string())?;
-    let mut head = [0u8; 64];
-    let mut n = 0;
-    while n < 12 {
-        let got = stream.read(&mut head[n..]).map_err(|e| e.to_string())?;
-        if got == 0 {
-            break;
-        }
-        n += got;
-    }
-    let line = String::from_utf8_lossy(&head[..n]);
-    let status = line.split_whitespace().nth(1).unwrap_or("");
-    if status == "200" {
-        Ok(())
-    } else {
-        Err(format!(
-            "{url}: {}",
-            line.lines().next().unwrap_or("no answer")
-        ))
-    }
 }

@@ -1,6 +1,7 @@
 //! Logging and metrics set-up: a tracing subscriber (text or JSON lines on standard error,
 //! filtered by `RUST_LOG`, default `info`) and the process-wide Prometheus recorder.
 
+use std::io::IsTerminal;
 use std::sync::OnceLock;
 
 use metrics_exporter_prometheus::{Matcher, PrometheusBuilder, PrometheusHandle};
@@ -9,10 +10,14 @@ use tracing_subscriber::EnvFilter;
 use crate::config::LogFormat;
 
 /// Installs the global tracing subscriber. Returns false if one was already installed.
+///
+/// Text lines are coloured only on a terminal: in a file, a pipe or a log collector the
+/// escape codes would be noise in every line.
 pub fn init_tracing(format: LogFormat) -> bool {
     let filter = EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new("info"));
     let builder = tracing_subscriber::fmt()
         .with_env_filter(filter)
+        .with_ansi(std::io::stderr().is_terminal())
         .with_writer(std::io::stderr);
     match format {
         LogFormat::Text => builder.try_init().is_ok(),
