@@ -1,6 +1,10 @@
 //! One error type for every handler, answered as RFC 9457 problem JSON
 //! (`application/problem+json`), and the middleware that gives the same form to the errors
 //! axum and tower-http produce themselves (unknown route, wrong method, body limit, timeout).
+//!
+//! Turning an error into a response has no side effects: an internal error's cause, which the
+//! client never sees, rides on the response as an `InternalCause` extension, and one middleware
+//! (`log_internal`, inside the request's span) logs it.
 
 use axum::body::Body;
 use axum::http::{header, HeaderValue, StatusCode};
@@ -62,6 +66,10 @@ pub enum ApiError {
     /// Logged in full; the client only learns that something went wrong.
     #[error("internal error: {0}")]
     Internal(String),
+    /// A synchronous solve failed: a 500 like `Internal`, but its job already logged the
+    /// cause with the job's fields, so it is not logged again.
+    #[error("the solve failed: {0}")]
+    SolveFailed(String),
     /// Any other status an inner layer produced.
     #[error("{1}")]
     Other(StatusCode, String),
@@ -94,7 +102,7 @@ impl ApiError {
             ApiError::UnsupportedMediaType(_) => StatusCode::UNSUPPORTED_MEDIA_TYPE,
             ApiError::QueueFull { .. } => StatusCode::TOO_MANY_REQUESTS,
             ApiError::Unavailable(_) => StatusCode::SERVICE_UNAVAILABLE,
-            ApiError::Internal(_) => StatusCode::INTERNAL_SERVER_ERROR,
+            ApiError::Internal(_) | ApiError::SolveFailed(_) => StatusCode::INTERNAL_SERVER_ERROR,
             ApiError::Other(s, _) => *s,
         }
     }
@@ -113,7 +121,7 @@ impl ApiError {
             ApiError::UnsupportedMediaType(_) => "unsupported-media-type",
             ApiError::QueueFull { .. } => "queue-full",
             ApiError::Unavailable(_) => "unavailable",
-            ApiError::Internal(_) => "internal",
+            ApiError::Internal(_) | ApiError::SolveFailed(_) => "internal",
             ApiError::Other(..) => "error",
         }
     }
@@ -121,7 +129,9 @@ impl ApiError {
     pub fn details(&self) -> ProblemDetails {
         let status = self.status();
         let detail = match self {
-            ApiError::Internal(_) => "the server could not complete the request".to_string(),
+            ApiError::Internal(_) | ApiError::SolveFailed(_) => {
+                "the server could not complete the request".to_string()
+            }
             ApiError::Invalid(errors) => {
                 let n = errors.len();
                 format!(
@@ -147,21 +157,35 @@ impl ApiError {
     }
 }
 
+/// The cause of an internal error, for the log only (`log_internal` writes it).
+#[derive(Clone, Debug, PartialEq)]
+pub struct InternalCause(pub String);
+
 impl IntoResponse for ApiError {
     fn into_response(self) -> Response {
-        if let ApiError::Internal(e) = &self {
-            tracing::error!(error = %e, "internal error");
-        }
         let body = serde_json::to_vec(&self.details()).unwrap_or_default();
         let mut res = (self.status(), body).into_response();
         res.headers_mut()
             .insert(header::CONTENT_TYPE, HeaderValue::from_static(PROBLEM_JSON));
+        if let ApiError::Internal(cause) = self {
+            res.extensions_mut().insert(InternalCause(cause));
+            return res;
+        }
         if let ApiError::QueueFull { retry_after_s } = self {
             res.headers_mut()
                 .insert(header::RETRY_AFTER, HeaderValue::from(retry_after_s));
         }
         res
     }
+}
+
+/// Middleware: logs the cause of an internal error, once, in the request's span; the cause
+/// stays out of the body.
+pub async fn log_internal(mut res: Response) -> Response {
+    if let Some(InternalCause(cause)) = res.extensions_mut().remove::<InternalCause>() {
+        tracing::error!(error = %cause, "internal error");
+    }
+    res
 }
 
 /// Middleware: an error response that is not problem JSON yet (axum's plain-text rejections,
@@ -206,4 +230,66 @@ pub async fn problemize(res: Response) -> Response {
     }
     let body = fresh.into_body();
     Response::from_parts(parts, Body::new(body))
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    use std::sync::Arc;
+
+    use tracing_subscriber::layer::{Context, SubscriberExt};
+    use tracing_subscriber::Layer;
+
+    use super::*;
+
+    /// Counts the events logged under it.
+    struct Count(Arc<AtomicUsize>);
+
+    impl<S: tracing::Subscriber> Layer<S> for Count {
+        fn on_event(&self, _: &tracing::Event<'_>, _: Context<'_, S>) {
+            self.0.fetch_add(1, Ordering::Relaxed);
+        }
+    }
+
+    /// Runs `f` under a subscriber of its own; returns what it gave and how many events it
+    /// logged.
+    fn logged<T>(f: impl FnOnce() -> T) -> (T, usize) {
+        let n = Arc::new(AtomicUsize::new(0));
+        let subscriber = tracing_subscriber::registry().with(Count(n.clone()));
+        let out = tracing::subscriber::with_default(subscriber, f);
+        (out, n.load(Ordering::Relaxed))
+    }
+
+    #[test]
+    fn an_error_becomes_a_response_without_logging_and_the_middleware_logs_it_once() {
+        let (res, n) = logged(|| ApiError::Internal("disk on fire".into()).into_response());
+        assert_eq!(n, 0, "into_response logged");
+        assert_eq!(res.status(), StatusCode::INTERNAL_SERVER_ERROR);
+        assert_eq!(
+            res.extensions().get::<InternalCause>(),
+            Some(&InternalCause("disk on fire".into()))
+        );
+        let (res, n) = logged(|| futures::executor::block_on(log_internal(res)));
+        assert_eq!(n, 1);
+        assert!(res.extensions().get::<InternalCause>().is_none());
+        let (_, n) = logged(|| {
+            let res = ApiError::NotFound("no job".into()).into_response();
+            futures::executor::block_on(log_internal(res))
+        });
+        assert_eq!(n, 0, "a client's error is not the server's");
+    }
+
+    #[test]
+    fn a_failed_solve_is_not_logged_again_and_tells_the_client_no_more_than_internal() {
+        let (res, n) = logged(|| {
+            let res = ApiError::SolveFailed("internal solver error: boom".into()).into_response();
+            futures::executor::block_on(log_internal(res))
+        });
+        assert_eq!(n, 0, "its job logged it");
+        assert_eq!(res.status(), StatusCode::INTERNAL_SERVER_ERROR);
+        assert_eq!(
+            ApiError::SolveFailed("boom".into()).details(),
+            ApiError::Internal("boom".into()).details()
+        );
+    }
 }
