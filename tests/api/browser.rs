@@ -1,7 +1,8 @@
 //! The page in a real browser: headless Chromium, driven over WebDriver by chromedriver, uses
 //! `GET /` of the real server as a person would (generate, submit, wait for the end, look at
 //! the map, watch the routes of a running job, cancel a long job, provoke an error) and leaves
-//! a screenshot in `<target dir>/artifacts/page.png`.
+//! a screenshot in `<target dir>/artifacts/page.png`. The browser's log (read from chromedriver)
+//! must hold no error but the refusals the test provokes.
 //!
 //! Without chromedriver the test says why and passes, except under CI (`CI` set), where a
 //! missing browser must fail rather than hide.
@@ -84,6 +85,7 @@ impl Driver {
         }
         let mut caps = serde_json::Map::new();
         caps.insert("goog:chromeOptions".into(), options);
+        caps.insert("goog:loggingPrefs".into(), json!({"browser": "ALL"}));
         ClientBuilder::new(hyper_util::client::legacy::connect::HttpConnector::new())
             .capabilities(caps)
             .connect(&format!("http://127.0.0.1:{}", self.port))
@@ -98,6 +100,28 @@ impl Drop for Driver {
         let _ = self.child.wait();
         let _ = std::fs::remove_dir_all(&self.profile);
     }
+}
+
+/// The browser log's `SEVERE` entries since the last look (console errors, failed loads), read
+/// from chromedriver's log endpoint, which fantoccini does not wrap.
+async fn severe_log(driver: &Driver, browser: &Client) -> Vec<String> {
+    let session = browser.session_id().await.unwrap().expect("a session");
+    let url = format!("http://127.0.0.1:{}/session/{session}/se/log", driver.port);
+    let res = reqwest::Client::new()
+        .post(url)
+        .json(&json!({"type": "browser"}))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(res.status(), 200, "the browser log is readable");
+    let log: Value = res.json().await.unwrap();
+    log["value"]
+        .as_array()
+        .expect("log entries")
+        .iter()
+        .filter(|e| e["level"] == "SEVERE")
+        .map(|e| e["message"].as_str().unwrap_or_default().to_string())
+        .collect()
 }
 
 async fn count(browser: &Client, css: &str) -> usize {
@@ -273,21 +297,59 @@ async fn the_page_solves_a_generated_problem_and_shows_its_routes() {
         "the best-so-far is drawn"
     );
 
-    // An invalid problem: the problem JSON's title and the field at fault.
+    assert_eq!(
+        severe_log(&driver, &browser).await,
+        Vec::<String>::new(),
+        "no errors so far (nor an icon's 404)"
+    );
+
+    // An invalid problem (a coordinate that is not a number, which the map must not draw as
+    // NaN): the problem JSON's title and the field at fault, and nothing left of the last job.
     type_into(
         &browser,
         "#problem",
-        r#"{"agents": [{"depot": [0, 0]}], "tasks": [{"location": [1]}]}"#,
+        r#"{"agents": [{"depot": [0, 0]}], "tasks": [{"location": [1, "y"]}]}"#,
     )
     .await;
     click(&browser, "submit").await;
     let field = browser
         .wait()
         .at_most(Duration::from_secs(10))
-        .for_element(Locator::Css("#error li[data-pointer='/tasks/0/location']"))
+        .for_element(Locator::Css("#error li[data-pointer^='/tasks/0/location']"))
         .await
         .expect("the offending field is shown");
     assert!(field.text().await.unwrap().contains("/tasks/0/location"));
+    let left: Value = browser
+        .execute(
+            "return [document.getElementById('progress').textContent,
+                     document.getElementById('map-caption').textContent,
+                     [...document.querySelectorAll('.links a')].filter((a) => !a.hidden).length,
+                     document.getElementById('map').getAttribute('viewBox')];",
+            vec![],
+        )
+        .await
+        .unwrap();
+    assert_eq!(left[0], "", "the last job's progress line is gone");
+    assert!(
+        left[1]
+            .as_str()
+            .unwrap()
+            .starts_with("Depots are triangles"),
+        "the last job's caption is gone: {left}"
+    );
+    assert_eq!(left[2], 0, "the last job's links are gone");
+    assert!(
+        !left[3].as_str().unwrap().contains("NaN"),
+        "viewBox {}",
+        left[3]
+    );
+    let errors = severe_log(&driver, &browser).await;
+    assert!(
+        errors
+            .iter()
+            .all(|e| e.contains("/v1/jobs") && e.contains("422")),
+        "only the refusal is an error: {errors:?}"
+    );
     let title = browser.find(Locator::Css("#error .title")).await.unwrap();
     assert!(title.text().await.unwrap().contains("Unprocessable Entity"));
     let errors: Value = browser
