@@ -81,7 +81,7 @@ paths:
       parameters:
         - name: limit
           in: query
-          description: Jobs per page.
+          description: Jobs per page; empty is the default.
           schema:
             type: integer
             minimum: 1
@@ -89,7 +89,7 @@ paths:
             default: 20
         - name: cursor
           in: query
-          description: The `next_cursor` of the previous page; absent for the first page.
+          description: The `next_cursor` of the previous page; absent (or empty) for the first page.
           schema:
             type: string
             pattern: '^[0-9]{1,19}$'
@@ -130,16 +130,41 @@ paths:
           $ref: '#/components/responses/Error'
     delete:
       tags: [jobs]
-      operationId: cancelJob
-      summary: Cancel a job.
+      operationId: deleteJob
+      summary: Remove a job and its solution.
       description: |
-        Cancels; it does not remove: the job stays readable (status `cancelled`) until its
-        time to live runs out. A queued job never starts; a running solve stops within 100 ms
-        and keeps its best solution so far. The answer waits up to 2 s for the job to stop and then shows it;
-        a finished job is left as it is.
+        Cancels the job if it is queued or running (as `POST /v1/jobs/{id}/cancel` does) and
+        removes it with its solution at once, without waiting for a running solve to stop.
+        From then on every endpoint of the job answers 404 (`GET`, `/events`, `/solution`,
+        the pictures, `/cancel`, `DELETE`) and the list no longer shows it; an event stream
+        already open gets its `done` event and ends. To stop a job and keep its best-so-far,
+        cancel it instead.
+      responses:
+        '204':
+          description: The job is gone.
+        '404':
+          $ref: '#/components/responses/NotFound'
+        default:
+          $ref: '#/components/responses/Error'
+  /v1/jobs/{id}/cancel:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    post:
+      tags: [jobs]
+      operationId: cancelJob
+      summary: Stop a job and keep it.
+      description: |
+        A queued job never starts (status `cancelled` at once, no solution); a running solve
+        stops at its next check (within about 100 ms) and keeps its best solution so far
+        (status `cancelled`, `/solution` with `stop_reason: cancelled`); a finished job is
+        left as it is. The job stays readable until its time to live runs out.
+
+        The answer waits up to 2 s for a running job to stop: 200 with the job once it is
+        final (also when it already was), 202 with the job while it is still stopping (poll
+        `GET /v1/jobs/{id}` or follow `/events` for the end).
       responses:
         '200':
-          description: The job after the cancel request.
+          description: The job, final.
           content:
             application/json:
               schema:
@@ -147,6 +172,15 @@ paths:
               examples:
                 cancelledJob:
                   $ref: '#/components/examples/CancelledJob'
+        '202':
+          description: The job, still stopping.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Job'
+              examples:
+                stoppingJob:
+                  $ref: '#/components/examples/StoppingJob'
         '404':
           $ref: '#/components/responses/NotFound'
         default:
@@ -168,8 +202,9 @@ paths:
         after construction, after a pass, or at a new best of the improvement phase) without
         an `id`, so `Last-Event-ID` always names a progress event. A plan is built at most about
         twice a second (less often for plans that take long to build), and only the latest is
-        kept: every subscriber first gets the latest one there is (also on a resumed stream),
-        then each newer one, and the last before `done` is the solution's.
+        kept: every subscriber first gets the latest one there is, before any progress event
+        (also on a resumed stream, before the progress it replays), then each newer one, and
+        the last before `done` is the solution's.
       parameters:
         - name: Last-Event-ID
           in: header
@@ -427,7 +462,12 @@ paths:
     get:
       tags: [operations]
       operationId: readyz
-      summary: The pool takes work and a tiny solve succeeds.
+      summary: The process can take requests.
+      description: |
+        Ready while the server is not shutting down and its worker threads are alive. It
+        queues nothing and answers at once, also while every worker is busy and the queue is
+        full: saturation is not unreadiness (submissions answer 429 with `Retry-After` for
+        that), so a busy instance stays in its load balancer.
       responses:
         '200':
           description: Ready.
@@ -488,7 +528,8 @@ paths:
         sites): paste, upload or generate a problem, submit it, watch the convergence chart
         and the route map from `/events` (the map follows the `plan` events), cancel, see the
         solution's routes when the job is done, and download the solution
-        as JSON or GeoJSON. It uses only the endpoints above.
+        as JSON or GeoJSON. It uses only the endpoints above. A refused or failed job clears
+        what the page showed of the previous one (caption, progress line, links).
       responses:
         '200':
           description: The page.
@@ -497,6 +538,21 @@ paths:
               schema:
                 type: string
               example: "<!doctype html><html lang=\"en\"><head><title>mtsp</title>..."
+        default:
+          $ref: '#/components/responses/Error'
+  /favicon.svg:
+    get:
+      tags: [pictures]
+      operationId: favicon
+      summary: The page's icon.
+      responses:
+        '200':
+          description: A small SVG icon.
+          content:
+            image/svg+xml:
+              schema:
+                type: string
+              example: "<svg xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 32 32\">...</svg>"
         default:
           $ref: '#/components/responses/Error'
 components:
@@ -1114,6 +1170,23 @@ components:
           total_cost: 11691.3
           moves_accepted: 3503
           elapsed_ms: 3099
+        error: null
+    StoppingJob:
+      value:
+        id: 0b9e4c9e-7d5a-4a4e-9a53-2f0f1b2c3d4e
+        status: running
+        created_at: '2026-12-13T09:00:00Z'
+        started_at: '2026-12-13T09:00:00.001Z'
+        finished_at: null
+        agents: 200
+        tasks: 20000
+        progress:
+          phase: construct
+          pass: 0
+          max_cost: 131.7
+          total_cost: 12044.9
+          moves_accepted: 0
+          elapsed_ms: 2950
         error: null
     JobPage:
       value:

@@ -3,8 +3,9 @@
 //! One `progress` event per report, with increasing ids; a client that reconnects with
 //! `Last-Event-ID` gets the events after it that the job still holds. A new subscriber first
 //! gets the latest state. Between them come `plan` events, the latest plan snapshot whenever it
-//! changes (the latest at once for a new subscriber); they carry no id, so that `Last-Event-ID`
-//! keeps naming a progress event. The stream ends with one `done` event carrying the job.
+//! changes; every subscriber, new or resumed, gets the latest one first, before any progress.
+//! Plans carry no id, so that `Last-Event-ID` keeps naming a progress event. The stream ends
+//! with one `done` event carrying the job.
 
 use std::collections::VecDeque;
 use std::convert::Infallible;
@@ -76,17 +77,19 @@ pub fn stream(job: Arc<Job>, last: Option<u64>) -> impl Stream<Item = Result<Eve
             }
             c.rx.borrow_and_update();
             let new = c.job.events_after(c.seen);
+            // The plan first: a new or resumed subscriber draws the latest plan at once, before
+            // the progress it replays.
+            if let Some((number, plan)) = new.plan.filter(|(n, _)| *n > c.plans_seen) {
+                c.plans_seen = number;
+                c.pending
+                    .push_back(Event::default().event("plan").data(&*plan));
+            }
             let mut seen = c.seen.unwrap_or(0);
             for (id, p) in &new.progress {
                 seen = seen.max(*id);
                 c.pending.push_back(json_event("progress", *id, p));
             }
             c.seen = Some(seen);
-            if let Some((number, plan)) = new.plan.filter(|(n, _)| *n > c.plans_seen) {
-                c.plans_seen = number;
-                c.pending
-                    .push_back(Event::default().event("plan").data(&*plan));
-            }
             if let Some((id, view)) = new.done {
                 c.pending.push_back(json_event("done", id, &view));
                 c.done = true;

@@ -21,7 +21,7 @@ pub const DEFAULT_PAGE: usize = 20;
 /// The most jobs one page holds.
 pub const MAX_PAGE: usize = 100;
 
-/// How long `DELETE` waits for a running job to stop before it answers.
+/// How long a cancel waits for a running job to stop before it answers.
 const CANCEL_WAIT: Duration = Duration::from_secs(2);
 
 impl From<SubmitError> for ApiError {
@@ -82,9 +82,11 @@ pub async fn create(
         .into_response())
 }
 
+/// `limit` and `cursor` as given; an empty one (`?cursor=`, as a form or a client that fills
+/// in every parameter sends it) counts as absent.
 #[derive(Debug, Deserialize)]
 pub struct ListQuery {
-    pub limit: Option<usize>,
+    pub limit: Option<String>,
     pub cursor: Option<String>,
 }
 
@@ -101,13 +103,17 @@ pub async fn list(
     query: Result<Query<ListQuery>, QueryRejection>,
 ) -> Result<Json<JobList>, ApiError> {
     let Query(q) = query.map_err(|e| ApiError::BadRequest(e.body_text()))?;
-    let limit = q.limit.unwrap_or(DEFAULT_PAGE);
-    if !(1..=MAX_PAGE).contains(&limit) {
-        return Err(ApiError::BadRequest(format!(
-            "limit must be between 1 and {MAX_PAGE}"
-        )));
-    }
-    let cursor = match q.cursor.as_deref() {
+    let limit = match q.limit.as_deref().filter(|l| !l.is_empty()) {
+        None => DEFAULT_PAGE,
+        Some(l) => l
+            .parse::<usize>()
+            .ok()
+            .filter(|l| (1..=MAX_PAGE).contains(l))
+            .ok_or_else(|| {
+                ApiError::BadRequest(format!("limit must be between 1 and {MAX_PAGE}"))
+            })?,
+    };
+    let cursor = match q.cursor.as_deref().filter(|c| !c.is_empty()) {
         None => None,
         Some(c) => Some(
             c.parse::<u64>()
@@ -165,16 +171,34 @@ pub enum SolutionFormat {
     Geojson,
 }
 
-/// `DELETE /v1/jobs/{id}`: cancels, waits briefly for a running solve to stop, and answers
-/// with the job.
+/// `POST /v1/jobs/{id}/cancel`: stops the job and keeps it, with its best solution so far if
+/// it was running. The answer waits briefly for a running solve to stop: 200 with the job once
+/// it is final (also when it already was), 202 with it while it is still stopping.
 pub async fn cancel(
     State(state): State<AppState>,
     Path(id): Path<String>,
-) -> Result<Json<JobView>, ApiError> {
+) -> Result<Response, ApiError> {
     let job = find(&state, &id)?;
     state.jobs.cancel(&job);
     let _ = tokio::time::timeout(CANCEL_WAIT, job.finished()).await;
-    Ok(Json(job.view()))
+    let view = job.view();
+    let status = if view.status.is_final() {
+        StatusCode::OK
+    } else {
+        StatusCode::ACCEPTED
+    };
+    Ok((status, Json(view)).into_response())
+}
+
+/// `DELETE /v1/jobs/{id}`: cancels the job if it is not final and removes it and its solution;
+/// 204, and every endpoint of it answers 404 from then on.
+pub async fn delete(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<StatusCode, ApiError> {
+    let job = find(&state, &id)?;
+    state.jobs.remove(&job.id);
+    Ok(StatusCode::NO_CONTENT)
 }
 
 /// Cancels an unlisted job if its request goes away before it finishes.
@@ -228,7 +252,7 @@ pub async fn solve(
         (JobStatus::Cancelled, _) => Err(ApiError::Unavailable(
             "the solve was cancelled: the server is shutting down".into(),
         )),
-        _ => Err(ApiError::Internal(
+        _ => Err(ApiError::SolveFailed(
             job.view()
                 .error
                 .unwrap_or_else(|| "the solve failed".into()),

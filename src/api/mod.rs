@@ -36,6 +36,7 @@ pub const ROUTES: &[(&str, &str)] = &[
     ("POST", "/v1/jobs"),
     ("GET", "/v1/jobs/{id}"),
     ("DELETE", "/v1/jobs/{id}"),
+    ("POST", "/v1/jobs/{id}/cancel"),
     ("GET", "/v1/jobs/{id}/events"),
     ("GET", "/v1/jobs/{id}/solution"),
     ("GET", "/v1/jobs/{id}/solution.svg"),
@@ -46,6 +47,7 @@ pub const ROUTES: &[(&str, &str)] = &[
     ("GET", "/openapi.yaml"),
     ("GET", "/metrics"),
     ("GET", "/"),
+    ("GET", "/favicon.svg"),
 ];
 
 /// The limits the handlers apply.
@@ -91,7 +93,8 @@ pub fn router(state: AppState) -> Router {
     let limits = state.limits.clone();
     let timed = Router::new()
         .route("/v1/jobs", post(jobs::create).get(jobs::list))
-        .route("/v1/jobs/{id}", get(jobs::show).delete(jobs::cancel))
+        .route("/v1/jobs/{id}", get(jobs::show).delete(jobs::delete))
+        .route("/v1/jobs/{id}/cancel", post(jobs::cancel))
         .route("/v1/jobs/{id}/solution", get(jobs::solution))
         .route("/v1/jobs/{id}/solution.svg", get(pictures::solution_svg))
         .route(
@@ -104,6 +107,7 @@ pub fn router(state: AppState) -> Router {
         .route("/openapi.yaml", get(health::openapi))
         .route("/metrics", get(health::metrics))
         .route("/", get(page::index))
+        .route("/favicon.svg", get(page::favicon))
         .layer(TimeoutLayer::with_status_code(
             StatusCode::REQUEST_TIMEOUT,
             limits.request_timeout,
@@ -116,6 +120,7 @@ pub fn router(state: AppState) -> Router {
         .layer(DefaultBodyLimit::disable())
         .layer(RequestBodyLimitLayer::new(limits.max_body_bytes))
         .layer(middleware::map_response(error::problemize))
+        .layer(middleware::map_response(error::log_internal))
         .layer(CompressionLayer::new())
         .layer(middleware::from_fn(track_metrics))
         .layer(

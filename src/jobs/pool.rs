@@ -94,8 +94,8 @@ impl Jobs {
         self.enqueue(problem, options, true)
     }
 
-    /// Queues a job that is not stored (a synchronous solve or a readiness probe): only the
-    /// returned handle reaches it.
+    /// Queues a job that is not stored (a synchronous solve): only the returned handle reaches
+    /// it.
     pub fn submit_unlisted(
         &self,
         problem: Problem,
@@ -179,6 +179,16 @@ impl Jobs {
         }
     }
 
+    /// Cancels the job if it is not final and forgets it: `get` and `list` no longer find it,
+    /// and its solution goes with it once the last handle (a running solve, an open event
+    /// stream) lets go. Returns the job, or `None` if it was unknown or expired.
+    pub fn remove(&self, id: &JobId) -> Option<Arc<Job>> {
+        let job = self.get(id)?;
+        self.cancel(&job);
+        lock(&self.inner.store).remove(id);
+        Some(job)
+    }
+
     /// Removes the jobs past their time to live; returns how many.
     pub fn sweep(&self) -> usize {
         let n = lock(&self.inner.store).sweep(Instant::now(), self.inner.settings.ttl);
@@ -200,9 +210,11 @@ impl Jobs {
         self.inner.accepting.load(Ordering::Relaxed)
     }
 
-    /// Whether the queue has room for one more job.
-    pub fn has_room(&self) -> bool {
-        self.queue_depth() < self.inner.settings.queue_capacity
+    /// Returns true if and only if every worker thread is alive. A solve's panic is caught in
+    /// its worker, so a dead worker is a bug; after `shutdown` there are none, and this is false.
+    pub fn workers_alive(&self) -> bool {
+        let workers = lock(&self.inner.workers);
+        !workers.is_empty() && workers.iter().all(|h| !h.is_finished())
     }
 
     /// Seconds a client refused with `QueueFull` should wait: a rough guess from the queue.

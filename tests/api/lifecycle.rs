@@ -3,7 +3,7 @@
 use std::collections::HashSet;
 use std::time::{Duration, Instant};
 
-use mtsp::jobs::JobStatus;
+use mtsp::jobs::{JobStatus, JobView};
 use serde_json::{json, Value};
 
 use crate::helpers::*;
@@ -105,11 +105,30 @@ async fn a_running_job_streams_plans_that_partition_the_tasks_and_end_on_the_sol
         (last.max_cost, last.total_cost),
         (solution.max_cost, solution.total_cost)
     );
-    // A late subscriber gets the latest progress and that plan, then done.
+    // A late subscriber gets that plan first, then the latest progress, then done.
     let late = app.events(&id, None).await;
     assert_eq!(late.progress.len(), 1);
-    assert_eq!(late.plans, [(1, last.clone())]);
+    assert_eq!(late.plans, [(0, last.clone())]);
     assert!(late.done.is_some());
+    // So does a resumed stream, before the progress it replays.
+    let resumed = app.events(&id, Some(0)).await;
+    assert!(resumed.progress.len() > 1);
+    assert_eq!(resumed.plans, [(0, last.clone())]);
+}
+
+/// `POST /v1/jobs/{id}/cancel`: 200 with the job once it is final, 202 while it still stops.
+async fn cancel(app: &TestApp, id: &str) -> (u16, JobView) {
+    let res = app
+        .client
+        .post(app.url(&format!("/v1/jobs/{id}/cancel")))
+        .send()
+        .await
+        .unwrap();
+    let status = res.status().as_u16();
+    assert!(matches!(status, 200 | 202), "{status}");
+    let job: JobView = res.json().await.unwrap();
+    assert_eq!(job.status.is_final(), status == 200, "{job:?}");
+    (status, job)
 }
 
 #[tokio::test]
@@ -118,8 +137,7 @@ async fn cancelling_a_running_job_stops_it_and_keeps_the_best_so_far() {
     let id = app.submit(&big_body(json!({}))).await;
     app.wait_running(&id).await;
     let asked = Instant::now();
-    let res = app.delete(&format!("/v1/jobs/{id}")).await;
-    assert_eq!(res.status(), 200);
+    cancel(&app, &id).await;
     let job = app.wait_final(&id).await;
     let took = asked.elapsed();
     assert_eq!(job.status, JobStatus::Cancelled);
@@ -135,13 +153,96 @@ async fn a_queued_job_cancelled_never_starts() {
     let long = app.submit(&big_body(json!({}))).await;
     app.wait_running(&long).await;
     let queued = app.submit(&body(&problem(2, 10, 1), json!({}))).await;
-    let res = app.delete(&format!("/v1/jobs/{queued}")).await;
-    assert_eq!(res.status(), 200);
+    let (status, answered) = cancel(&app, &queued).await;
+    assert_eq!((status, answered.status), (200, JobStatus::Cancelled));
     let job = app.job(&queued).await;
     assert_eq!(job.status, JobStatus::Cancelled);
     assert!(job.started_at.is_none());
     let res = app.get(&format!("/v1/jobs/{queued}/solution")).await;
     assert_eq!(res.status(), 409);
+}
+
+#[tokio::test]
+async fn cancelling_a_finished_job_leaves_it_as_it_is() {
+    let app = spawn_app().await;
+    let id = app.submit(&body(&problem(2, 10, 1), json!({}))).await;
+    let done = app.wait_final(&id).await;
+    assert_eq!(done.status, JobStatus::Succeeded);
+    let (status, job) = cancel(&app, &id).await;
+    assert_eq!((status, job), (200, done));
+    let res = app
+        .client
+        .post(app.url("/v1/jobs/00000000-0000-4000-8000-000000000000/cancel"))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(res.status(), 404);
+}
+
+/// Every endpoint of job `id` answers 404, and the list does not show it.
+async fn assert_gone(app: &TestApp, id: &str) {
+    for path in [
+        "",
+        "/events",
+        "/solution",
+        "/solution.svg",
+        "/convergence.svg",
+    ] {
+        let res = app.get(&format!("/v1/jobs/{id}{path}")).await;
+        assert_eq!(res.status(), 404, "GET {path}");
+    }
+    let res = app
+        .client
+        .post(app.url(&format!("/v1/jobs/{id}/cancel")))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(res.status(), 404, "POST /cancel");
+    assert_eq!(app.delete(&format!("/v1/jobs/{id}")).await.status(), 404);
+    let page: Value = app.get("/v1/jobs?limit=100").await.json().await.unwrap();
+    assert!(
+        page["jobs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|j| j["id"] != id),
+        "{page}"
+    );
+}
+
+#[tokio::test]
+async fn deleting_a_running_job_stops_it_and_removes_it_everywhere() {
+    let app = spawn_with(|c| c.workers = Some(1)).await;
+    let id = app.submit(&big_body(json!({}))).await;
+    app.wait_running(&id).await;
+    let res = app.delete(&format!("/v1/jobs/{id}")).await;
+    assert_eq!(res.status(), 204);
+    assert!(res.bytes().await.unwrap().is_empty());
+    assert_gone(&app, &id).await;
+    let stopped = Instant::now();
+    while app.jobs.running() > 0 {
+        assert!(
+            stopped.elapsed() < Duration::from_secs(5),
+            "the solve goes on"
+        );
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+}
+
+#[tokio::test]
+async fn deleting_a_finished_or_queued_job_removes_it() {
+    let app = spawn_with(|c| c.workers = Some(1)).await;
+    let finished = app.submit(&body(&problem(2, 10, 1), json!({}))).await;
+    app.wait_final(&finished).await;
+    let long = app.submit(&big_body(json!({}))).await;
+    app.wait_running(&long).await;
+    let queued = app.submit(&body(&problem(2, 10, 2), json!({}))).await;
+    for id in [&finished, &queued] {
+        assert_eq!(app.delete(&format!("/v1/jobs/{id}")).await.status(), 204);
+        assert_gone(&app, id).await;
+    }
+    assert_eq!(app.jobs.queue_depth(), 0, "the queued one left the queue");
+    assert_eq!(app.job(&long).await.status, JobStatus::Running);
 }
 
 #[tokio::test]
@@ -183,6 +284,35 @@ async fn a_full_queue_answers_429_with_retry_after() {
     assert_eq!(problem["status"], 429);
     let res = app.post_json("/v1/solve", &small).await;
     assert_eq!(res.status(), 429, "sync solves share the queue");
+}
+
+#[tokio::test]
+async fn readiness_answers_at_once_with_every_worker_busy_and_the_queue_full() {
+    let app = spawn_with(|c| {
+        c.workers = Some(1);
+        c.queue_capacity = 1;
+    })
+    .await;
+    let long = app.submit(&big_body(json!({}))).await;
+    app.wait_running(&long).await;
+    let small = body(&problem(2, 10, 1), json!({}));
+    app.submit(&small).await;
+    assert_eq!(app.post_json("/v1/jobs", &small).await.status(), 429);
+    for _ in 0..3 {
+        let asked = Instant::now();
+        let res = app.get("/readyz").await;
+        let took = asked.elapsed();
+        assert_eq!(res.status(), 200, "{:?}", res.text().await);
+        assert!(took < Duration::from_secs(1), "answered after {took:?}");
+    }
+    assert_eq!(app.jobs.queue_depth(), 1, "readiness took no queue slot");
+    assert_eq!(app.jobs.running(), 1);
+    assert_eq!(app.jobs.all().len(), 2, "readiness stored no job");
+    assert_eq!(
+        app.post_json("/v1/jobs", &small).await.status(),
+        429,
+        "saturation is still a 429 on submit"
+    );
 }
 
 #[tokio::test]
@@ -247,7 +377,19 @@ async fn jobs_are_listed_newest_first_a_page_at_a_time() {
         }
     }
     assert_eq!(seen, ids);
-    for bad in ["limit=0", "limit=101", "limit=x", "cursor=abc", "cursor="] {
+    // An empty parameter is an absent one.
+    let first: Value = app.get("/v1/jobs?limit=2").await.json().await.unwrap();
+    for empty in ["limit=2&cursor=", "cursor=&limit=2"] {
+        let res = app.get(&format!("/v1/jobs?{empty}")).await;
+        assert_eq!(res.status(), 200, "{empty}");
+        let page: Value = res.json().await.unwrap();
+        assert_eq!(page, first, "{empty}");
+    }
+    let res = app.get("/v1/jobs?limit=").await;
+    assert_eq!(res.status(), 200);
+    let page: Value = res.json().await.unwrap();
+    assert_eq!(page["jobs"].as_array().unwrap().len(), 5);
+    for bad in ["limit=0", "limit=101", "limit=x", "cursor=abc", "cursor=-1"] {
         let res = app.get(&format!("/v1/jobs?{bad}")).await;
         assert_eq!(res.status(), 400, "{bad}");
         assert_eq!(res.headers()["content-type"], "application/problem+json");

@@ -107,6 +107,10 @@ fn every_operation_documents_its_responses_with_examples() {
             );
             for (code, res) in responses {
                 let res = resolve(&spec, res);
+                if code.as_str() == Some("204") {
+                    assert!(res.get("content").is_none(), "{where_}: 204 has no body");
+                    continue;
+                }
                 let content = res["content"]
                     .as_mapping()
                     .unwrap_or_else(|| panic!("{where_} {code:?}: content"));
@@ -170,7 +174,7 @@ fn the_phase_enum_names_every_phase() {
 fn the_response_examples_decode_into_the_response_types() {
     let spec = spec();
     let examples = &spec["components"]["examples"];
-    for name in ["QueuedJob", "SucceededJob", "CancelledJob"] {
+    for name in ["QueuedJob", "SucceededJob", "CancelledJob", "StoppingJob"] {
         let v = to_json(&examples[name]["value"]);
         serde_json::from_value::<JobView>(v).unwrap_or_else(|e| panic!("{name}: {e}"));
     }

@@ -89,3 +89,45 @@ async fn every_response_carries_a_request_id() {
     let id = res.headers()["x-request-id"].to_str().unwrap();
     assert!(uuid::Uuid::parse_str(id).is_ok(), "{id}");
 }
+
+/// `/readyz` reads state and queues nothing: under a recorder of its own (the thread's, so no
+/// other test's jobs count), readiness calls add no job, while one real submission counts one.
+#[test]
+fn readiness_calls_are_not_counted_as_jobs() {
+    let recorder = metrics_exporter_prometheus::PrometheusBuilder::new().build_recorder();
+    let handle = recorder.handle();
+    let submitted = || {
+        handle
+            .render()
+            .lines()
+            .find_map(|l| l.strip_prefix("mtsp_jobs_submitted_total "))
+            .map_or(0, |v| v.trim().parse::<u64>().unwrap())
+    };
+    metrics::with_local_recorder(&recorder, || {
+        let runtime = tokio::runtime::Builder::new_current_thread()
+            .enable_all()
+            .build()
+            .unwrap();
+        runtime.block_on(async {
+            let server = Server::new(Config {
+                workers: Some(1),
+                ..Config::default()
+            });
+            for _ in 0..3 {
+                let req = Request::get("/readyz").body(Body::empty()).unwrap();
+                let res = server.router().oneshot(req).await.unwrap();
+                assert_eq!(res.status(), 200);
+            }
+            assert_eq!(submitted(), 0, "readiness submitted jobs");
+            let body = r#"{"agents": [{"depot": [0, 0]}], "tasks": [{"location": [3, 4]}]}"#;
+            let res = server
+                .router()
+                .oneshot(post("/v1/jobs", "application/json", body))
+                .await
+                .unwrap();
+            assert_eq!(res.status(), 202);
+            assert_eq!(submitted(), 1, "a submission counts");
+            server.jobs().abort();
+        });
+    });
+}
