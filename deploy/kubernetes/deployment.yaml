@@ -48,6 +48,8 @@ spec:
           envFrom:
             - configMapRef:
                 name: mtsp-config
+          # /readyz queues nothing and answers at once, also with every worker busy
+          # and the queue full: a saturated pod stays ready and answers 429 itself.
           readinessProbe:
             httpGet:
               path: /readyz
