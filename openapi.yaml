@@ -10,6 +10,19 @@ info:
     Every error is RFC 9457 problem JSON (`application/problem+json`) with `type`, `title`,
     `status`, `detail`, and `errors: [{pointer, message}]` when fields of the body are at
     fault.
+
+    A body that this document's JSON Schema accepts can still be refused with 422, for rules
+    that relate one value to others, which JSON Schema cannot express:
+
+    - ids are unique among the agents, and among the tasks (`/agents/3/id`);
+    - a `matrix` has one row per node (agents, then tasks) and each row as many entries;
+    - `geographic` coordinates are a longitude in [-180, 180] and a latitude in [-90, 90]
+      (the schema bounds coordinates only by ±10¹²);
+    - an obstacle polygon is simple (no two edges cross) and has an area (not all its
+      vertices on one line), and no depot or task lies inside an obstacle;
+    - an obstacle `resolution` small enough that its grid over the problem's extent would
+      exceed the server's grid or table limit (`--max-table-bytes`);
+    - more agents or tasks than the server's `--max-agents` or `--max-tasks`.
   license:
     name: MIT
     identifier: MIT
@@ -81,7 +94,7 @@ paths:
       parameters:
         - name: limit
           in: query
-          description: Jobs per page; empty is the default.
+          description: Jobs per page.
           schema:
             type: integer
             minimum: 1
@@ -92,7 +105,7 @@ paths:
           description: The `next_cursor` of the previous page; absent (or empty) for the first page.
           schema:
             type: string
-            pattern: '^[0-9]{1,19}$'
+            pattern: '^[0-9]{0,19}$'
       responses:
         '200':
           description: One page of jobs.

@@ -82,11 +82,11 @@ pub async fn create(
         .into_response())
 }
 
-/// `limit` and `cursor` as given; an empty one (`?cursor=`, as a form or a client that fills
-/// in every parameter sends it) counts as absent.
+/// The list's query. An empty `cursor` (`?cursor=`, as a client that fills in every parameter
+/// sends it for the first page) counts as absent; `limit` is a number when given.
 #[derive(Debug, Deserialize)]
 pub struct ListQuery {
-    pub limit: Option<String>,
+    pub limit: Option<usize>,
     pub cursor: Option<String>,
 }
 
@@ -103,16 +103,12 @@ pub async fn list(
     query: Result<Query<ListQuery>, QueryRejection>,
 ) -> Result<Json<JobList>, ApiError> {
     let Query(q) = query.map_err(|e| ApiError::BadRequest(e.body_text()))?;
-    let limit = match q.limit.as_deref().filter(|l| !l.is_empty()) {
-        None => DEFAULT_PAGE,
-        Some(l) => l
-            .parse::<usize>()
-            .ok()
-            .filter(|l| (1..=MAX_PAGE).contains(l))
-            .ok_or_else(|| {
-                ApiError::BadRequest(format!("limit must be between 1 and {MAX_PAGE}"))
-            })?,
-    };
+    let limit = q.limit.unwrap_or(DEFAULT_PAGE);
+    if !(1..=MAX_PAGE).contains(&limit) {
+        return Err(ApiError::BadRequest(format!(
+            "limit must be between 1 and {MAX_PAGE}"
+        )));
+    }
     let cursor = match q.cursor.as_deref().filter(|c| !c.is_empty()) {
         None => None,
         Some(c) => Some(

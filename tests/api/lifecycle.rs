@@ -385,11 +385,14 @@ async fn jobs_are_listed_newest_first_a_page_at_a_time() {
         let page: Value = res.json().await.unwrap();
         assert_eq!(page, first, "{empty}");
     }
-    let res = app.get("/v1/jobs?limit=").await;
-    assert_eq!(res.status(), 200);
-    let page: Value = res.json().await.unwrap();
-    assert_eq!(page["jobs"].as_array().unwrap().len(), 5);
-    for bad in ["limit=0", "limit=101", "limit=x", "cursor=abc", "cursor=-1"] {
+    for bad in [
+        "limit=0",
+        "limit=101",
+        "limit=x",
+        "limit=",
+        "cursor=abc",
+        "cursor=-1",
+    ] {
         let res = app.get(&format!("/v1/jobs?{bad}")).await;
         assert_eq!(res.status(), 400, "{bad}");
         assert_eq!(res.headers()["content-type"], "application/problem+json");
