@@ -8,7 +8,7 @@ use clap::{Args, ValueEnum};
 
 use crate::instances::generate::{generate, Layout};
 use crate::instances::{hehao, tsplib, ReadError};
-use crate::wire::{DecodeError, OptionsDto, ProblemDto, SolutionDto};
+use crate::wire::{self, Caps, DecodeError, OptionsDto, ProblemDto, SolutionDto};
 use mtsp_solver::Problem;
 use mtsp_solver::{check, solve, Algorithm, Options};
 use mtsp_solver::{Control, Progress, StopSignal};
@@ -126,14 +126,13 @@ pub fn load(path: &Path, agents: Option<usize>) -> Result<(Problem, Options), Cl
                 path: path.display().to_string(),
                 source,
             })?;
-            let decode = |source| CliError::Decode {
-                path: path.display().to_string(),
-                source,
-            };
-            ProblemDto::from_json(&text)
-                .map_err(decode)?
-                .into_problem()
-                .map_err(|e| decode(DecodeError::Invalid(e)))
+            // The same decoder and caps as the server's defaults: one contract.
+            wire::decode(&text, &Caps::default())
+                .map(|d| (d.problem, d.options))
+                .map_err(|source| CliError::Decode {
+                    path: path.display().to_string(),
+                    source,
+                })
         }
     }
 }

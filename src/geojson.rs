@@ -9,7 +9,7 @@ use std::collections::HashMap;
 
 use serde_json::{json, Value};
 
-use crate::wire::SolutionDto;
+use crate::wire::{Id, SolutionDto};
 use mtsp_solver::Problem;
 
 /// Renders `solution` (of `problem`) as a FeatureCollection.
@@ -61,18 +61,22 @@ pub fn feature_collection(problem: &Problem, solution: &SolutionDto) -> Value {
             },
         }));
     }
-    for a in problem.agents() {
+    for (g, a) in problem.agents().iter().enumerate() {
         features.push(json!({
             "type": "Feature",
             "geometry": {"type": "Point", "coordinates": a.depot},
-            "properties": {"kind": "depot", "agent": a.id},
+            "properties": {"kind": "depot", "agent": Id::of_agent(problem, g)},
         }));
     }
-    for t in problem.tasks() {
+    for (i, t) in problem.tasks().iter().enumerate() {
         features.push(json!({
             "type": "Feature",
             "geometry": {"type": "Point", "coordinates": t.location},
-            "properties": {"kind": "task", "task": t.id, "agent": solution.assignment.get(&t.id)},
+            "properties": {
+                "kind": "task",
+                "task": Id::of_task(problem, i),
+                "agent": solution.assignment.get(&t.id),
+            },
         }));
     }
     json!({

@@ -76,6 +76,15 @@ impl Limits {
             keep_alive: Duration::from_secs(c.sse_keep_alive_s.max(1)),
         }
     }
+
+    /// The caps a problem body is decoded under.
+    pub fn caps(&self) -> crate::wire::Caps {
+        crate::wire::Caps {
+            max_agents: self.max_agents,
+            max_tasks: self.max_tasks,
+            max_table_bytes: self.max_table_bytes,
+        }
+    }
 }
 
 /// What every handler can reach.

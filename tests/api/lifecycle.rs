@@ -77,7 +77,7 @@ fn assert_partition(p: &mtsp_solver::Problem, plan: &mtsp::wire::PlanDto) {
         .routes
         .iter()
         .inspect(|r| assert!(agents.contains(r.agent.as_str()), "{}", r.agent))
-        .flat_map(|r| r.tasks.iter().map(String::as_str))
+        .flat_map(|r| r.tasks.iter().map(mtsp::wire::Id::as_str))
         .collect();
     served.sort_unstable();
     let mut tasks: Vec<&str> = p.tasks().iter().map(|t| t.id.as_str()).collect();

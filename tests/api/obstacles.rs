@@ -3,7 +3,6 @@
 use serde_json::{json, Value};
 
 use crate::helpers::*;
-use mtsp::wire::ProblemDto;
 
 /// A wall between the depots, a shed, and a ring of four overlapping bars around (25, 25).
 fn yard(tasks: Value, resolution: Option<f64>) -> Value {
@@ -97,10 +96,9 @@ async fn an_obstacle_job_returns_routes_with_paths_that_geojson_follows() {
         let events = app.events(&id, Some(0)).await;
         assert_eq!(events.progress[0].1.phase, "distances");
         let solution = app.solution(&id).await;
-        let (problem, _) = ProblemDto::from_json(&serde_json::to_vec(&body).unwrap())
+        let problem = mtsp::wire::decode(&serde_json::to_vec(&body).unwrap(), &Default::default())
             .unwrap()
-            .into_problem()
-            .unwrap();
+            .problem;
         assert_valid(&problem, &solution);
         for r in &solution.routes {
             let path = r.path.as_ref().expect("obstacle routes carry a path");

@@ -10,7 +10,7 @@ use mtsp::api::ROUTES;
 use mtsp::config::Config;
 use mtsp::jobs::JobView;
 use mtsp::server::Server;
-use mtsp::wire::{ProblemDto, SolutionDto};
+use mtsp::wire::SolutionDto;
 use serde_yaml::Value;
 use tower::ServiceExt;
 
@@ -134,9 +134,7 @@ fn the_request_examples_are_valid_problems() {
                 for (name, ex) in media["examples"].as_mapping().unwrap() {
                     let value = to_json(&resolve(&spec, ex)["value"]);
                     let bytes = serde_json::to_vec(&value).unwrap();
-                    let dto =
-                        ProblemDto::from_json(&bytes).unwrap_or_else(|e| panic!("{name:?}: {e}"));
-                    dto.into_problem()
+                    mtsp::wire::decode(&bytes, &Default::default())
                         .unwrap_or_else(|e| panic!("{name:?}: {e}"));
                     n += 1;
                 }
@@ -178,10 +176,9 @@ fn the_response_examples_decode_into_the_response_types() {
     let solution: SolutionDto =
         serde_json::from_value(to_json(&examples["Solution"]["value"])).unwrap();
     let small = to_json(&examples["SmallProblem"]["value"]);
-    let (problem, _) = ProblemDto::from_json(&serde_json::to_vec(&small).unwrap())
+    let problem = mtsp::wire::decode(&serde_json::to_vec(&small).unwrap(), &Default::default())
         .unwrap()
-        .into_problem()
-        .unwrap();
+        .problem;
     solution
         .to_solution(&problem)
         .expect("the example solution names the example's ids");

@@ -3,6 +3,7 @@
 //! Nodes are numbered depots first, then tasks: agent `g` is node `g` and task `i` is node
 //! `k + i`. Every later stage indexes by these numbers and never re-validates.
 
+use std::borrow::Cow;
 use std::fmt;
 
 use crate::metric::Distance;
@@ -25,9 +26,12 @@ pub struct Task {
 }
 
 /// A step in the path to a field of the problem's input form.
+///
+/// A key is usually one of the schema's own names (borrowed, no allocation), but it may be any
+/// name a caller sent, such as an unknown field being refused, so it can also own its text.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum Segment {
-    Key(&'static str),
+    Key(Cow<'static, str>),
     Index(usize),
 }
 
@@ -43,8 +47,8 @@ impl FieldPath {
         FieldPath(Vec::new())
     }
 
-    pub fn key(mut self, key: &'static str) -> FieldPath {
-        self.0.push(Segment::Key(key));
+    pub fn key(mut self, key: impl Into<Cow<'static, str>>) -> FieldPath {
+        self.0.push(Segment::Key(key.into()));
         self
     }
 
@@ -53,13 +57,19 @@ impl FieldPath {
         self
     }
 
-    /// Returns this path as an RFC 6901 JSON pointer.
+    /// Returns true if `other` is this path or lies inside the element it names.
+    pub fn contains(&self, other: &FieldPath) -> bool {
+        other.0.starts_with(&self.0)
+    }
+
+    /// Returns this path as an RFC 6901 JSON pointer: `""` is the whole document, and `~` and
+    /// `/` inside a key (a caller's unknown field may hold them) are escaped as `~0` and `~1`.
     pub fn pointer(&self) -> String {
         let mut out = String::new();
         for seg in &self.0 {
             out.push('/');
             match seg {
-                Segment::Key(k) => out.push_str(k),
+                Segment::Key(k) => out.push_str(&k.replace('~', "~0").replace('/', "~1")),
                 Segment::Index(i) => out.push_str(&i.to_string()),
             }
         }
@@ -116,7 +126,7 @@ impl fmt::Display for ProblemError {
 
 /// At most this many field errors are collected: a huge bad body gets a useful answer, not a
 /// huge one.
-const MAX_REPORTED_ERRORS: usize = 100;
+pub const MAX_REPORTED_ERRORS: usize = 100;
 
 /// A validated problem: at least one agent and one task, finite coordinates, unique ids, and a
 /// distance definition that fits the node count (with obstacles: every node in free space, and
@@ -126,6 +136,10 @@ pub struct Problem {
     agents: Vec<Agent>,
     tasks: Vec<Task>,
     distance: Distance,
+    /// Per node (depots first), whether the caller wrote that id as an integer. The solver only
+    /// compares ids, as text, but a caller who sent `7` expects `7` back, not `"7"`. Empty when
+    /// every id is text.
+    integer_ids: Vec<bool>,
 }
 
 impl Problem {
@@ -136,56 +150,12 @@ impl Problem {
         tasks: Vec<Task>,
         distance: Distance,
     ) -> Result<Problem, ProblemError> {
-        let mut errors = Vec::new();
+        let mut errors = Problem::check_members(&agents, &tasks);
         let mut push = |e: FieldError| {
             if errors.len() < MAX_REPORTED_ERRORS {
                 errors.push(e);
             }
         };
-        if agents.is_empty() {
-            push(FieldError::new(
-                FieldPath::new().key("agents"),
-                "at least one agent is required",
-            ));
-        }
-        if tasks.is_empty() {
-            push(FieldError::new(
-                FieldPath::new().key("tasks"),
-                "at least one task is required",
-            ));
-        }
-        let mut seen = std::collections::HashMap::with_capacity(agents.len());
-        for (i, a) in agents.iter().enumerate() {
-            let path = FieldPath::new().key("agents").index(i);
-            if !a.depot.iter().all(|c| c.is_finite()) {
-                push(FieldError::new(
-                    path.clone().key("depot"),
-                    "not a finite number",
-                ));
-            }
-            if let Some(first) = seen.insert(a.id.as_str(), i) {
-                push(FieldError::new(
-                    path.key("id"),
-                    format!("duplicate id {:?} (first at agents[{first}])", a.id),
-                ));
-            }
-        }
-        let mut seen = std::collections::HashMap::with_capacity(tasks.len());
-        for (i, t) in tasks.iter().enumerate() {
-            let path = FieldPath::new().key("tasks").index(i);
-            if !t.location.iter().all(|c| c.is_finite()) {
-                push(FieldError::new(
-                    path.clone().key("location"),
-                    "not a finite number",
-                ));
-            }
-            if let Some(first) = seen.insert(t.id.as_str(), i) {
-                push(FieldError::new(
-                    path.key("id"),
-                    format!("duplicate id {:?} (first at tasks[{first}])", t.id),
-                ));
-            }
-        }
         if let Err(e) = distance.validate(agents.len() + tasks.len()) {
             e.into_iter().for_each(&mut push);
         }
@@ -240,10 +210,85 @@ impl Problem {
                 agents,
                 tasks,
                 distance,
+                integer_ids: Vec::new(),
             })
         } else {
             Err(ProblemError { errors })
         }
+    }
+
+    /// The checks that need no distance: at least one agent and one task, finite coordinates
+    /// and unique ids. `Problem::new` makes them too; a decoder calls this alone to report these
+    /// faults while another part of the body (the distance, say) is unusable.
+    pub fn check_members(agents: &[Agent], tasks: &[Task]) -> Vec<FieldError> {
+        let mut errors = Vec::new();
+        let mut push = |e: FieldError| {
+            if errors.len() < MAX_REPORTED_ERRORS {
+                errors.push(e);
+            }
+        };
+        if agents.is_empty() {
+            push(FieldError::new(
+                FieldPath::new().key("agents"),
+                "at least one agent is required",
+            ));
+        }
+        if tasks.is_empty() {
+            push(FieldError::new(
+                FieldPath::new().key("tasks"),
+                "at least one task is required",
+            ));
+        }
+        let mut seen = std::collections::HashMap::with_capacity(agents.len());
+        for (i, a) in agents.iter().enumerate() {
+            let path = FieldPath::new().key("agents").index(i);
+            if !a.depot.iter().all(|c| c.is_finite()) {
+                push(FieldError::new(
+                    path.clone().key("depot"),
+                    "not a finite number",
+                ));
+            }
+            if let Some(first) = seen.insert(a.id.as_str(), i) {
+                push(FieldError::new(
+                    path.key("id"),
+                    format!("duplicate id {:?} (first at agents[{first}])", a.id),
+                ));
+            }
+        }
+        let mut seen = std::collections::HashMap::with_capacity(tasks.len());
+        for (i, t) in tasks.iter().enumerate() {
+            let path = FieldPath::new().key("tasks").index(i);
+            if !t.location.iter().all(|c| c.is_finite()) {
+                push(FieldError::new(
+                    path.clone().key("location"),
+                    "not a finite number",
+                ));
+            }
+            if let Some(first) = seen.insert(t.id.as_str(), i) {
+                push(FieldError::new(
+                    path.key("id"),
+                    format!("duplicate id {:?} (first at tasks[{first}])", t.id),
+                ));
+            }
+        }
+        errors
+    }
+
+    /// Records which ids the caller wrote as integers, by node number (depots first; numbers
+    /// past the last node are ignored), so that they are echoed back as integers.
+    pub fn set_integer_ids(&mut self, nodes: impl IntoIterator<Item = usize>) {
+        let n = self.nodes();
+        for node in nodes.into_iter().filter(|&v| v < n) {
+            if self.integer_ids.is_empty() {
+                self.integer_ids = vec![false; n];
+            }
+            self.integer_ids[node] = true;
+        }
+    }
+
+    /// Returns true if the caller wrote the id of node `node` (depots first) as an integer.
+    pub fn id_is_integer(&self, node: usize) -> bool {
+        self.integer_ids.get(node).copied().unwrap_or(false)
     }
 
     pub fn agents(&self) -> &[Agent] {

@@ -1,0 +1,1393 @@
+//! The one reader of a problem request, for the HTTP API and the CLI alike: JSON bytes in, a
+//! validated `Problem` and its `Options` out, or every fault found, each at its JSON pointer.
+//!
+//! The body is read in one streaming pass (no `serde_json::Value` tree, so a large distance
+//! matrix costs what its numbers cost). A value of the wrong kind, a missing or unknown field, a
+//! field given twice: each is recorded where it is found and reading goes on, with a stand-in
+//! value in its place, so one answer lists every fault rather than the first. Then come the
+//! rules a JSON Schema cannot say: the size caps, the coordinate bound, the option ranges, ids
+//! that collide, and the distance's fit to the nodes. A rule is not checked on a value that is
+//! already at fault, so one mistake is reported once.
+
+use std::collections::HashSet;
+use std::fmt;
+use std::sync::Arc;
+use std::time::Duration;
+
+use serde::de::{self, DeserializeSeed, Deserializer, IgnoredAny, MapAccess, SeqAccess, Visitor};
+
+use super::problem::{AgentDto, AlgorithmDto, DistanceDto, Id, OptionsDto, ProblemDto, TaskDto};
+use crate::config::{DEFAULT_MAX_AGENTS, DEFAULT_MAX_TABLE_BYTES, DEFAULT_MAX_TASKS};
+use mtsp_solver::metric::obstacles::{table_bytes, Obstacles};
+use mtsp_solver::{Agent, Algorithm, Distance, Matrix, Options, Task};
+use mtsp_solver::{FieldError, FieldPath, Problem, ProblemError};
+
+/// The most candidate depots a task may have; more only slows the search.
+pub const MAX_NEIGHBORS: u64 = 1000;
+
+/// The largest improvement budget in iterations: hours of work, far past any stall.
+pub const MAX_ITERATIONS: u64 = 1_000_000_000;
+
+/// The longest time limit a problem may ask for, in seconds (about 31 years: a sanity bound;
+/// a server cuts jobs off far sooner, at its `MTSP_MAX_TIME_LIMIT_S`).
+pub const MAX_TIME_LIMIT_S: f64 = 1e9;
+
+/// The largest coordinate or distance accepted: beyond it sums of distances lose all
+/// precision (and may overflow), so such a problem is refused rather than solved badly.
+pub const MAX_COORDINATE: f64 = 1e12;
+
+/// At most this many faults are reported for one body: a huge bad body gets a useful answer,
+/// not a huge one.
+pub const MAX_ERRORS: usize = 100;
+
+/// The size caps a body is decoded under. The server takes them from its settings; the CLI
+/// uses the same defaults.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Caps {
+    pub max_agents: usize,
+    pub max_tasks: usize,
+    /// The largest distance table an obstacle problem may need, in bytes.
+    pub max_table_bytes: u64,
+}
+
+impl Default for Caps {
+    fn default() -> Caps {
+        Caps {
+            max_agents: DEFAULT_MAX_AGENTS,
+            max_tasks: DEFAULT_MAX_TASKS,
+            max_table_bytes: DEFAULT_MAX_TABLE_BYTES,
+        }
+    }
+}
+
+/// A valid problem and the options it asked for.
+#[derive(Clone, Debug)]
+pub struct Decoded {
+    pub problem: Problem,
+    pub options: Options,
+}
+
+/// Why a body is not a problem: either it is not JSON at all, or it is JSON that does not
+/// describe a valid problem (with every offending field named, up to `MAX_ERRORS`).
+#[derive(Debug, thiserror::Error)]
+pub enum DecodeError {
+    #[error("malformed JSON: {0}")]
+    Syntax(String),
+    #[error("{0}")]
+    Invalid(ProblemError),
+}
+
+/// Decodes and validates a problem body under `caps`: the single entry point for the API, the
+/// CLI and the fuzz targets.
+pub fn decode(body: &[u8], caps: &Caps) -> Result<Decoded, DecodeError> {
+    let (dto, faults) = read(body)?;
+    validate(dto, faults, caps).map_err(DecodeError::Invalid)
+}
+
+/// Reads the body's structure, recording every structural fault.
+fn read(body: &[u8]) -> Result<(ProblemDto, Faults), DecodeError> {
+    let mut faults = Faults::default();
+    let mut de = serde_json::Deserializer::from_slice(body);
+    let dto = Read {
+        cx: &mut faults,
+        at: &At::Root,
+        shape: Root,
+    }
+    .deserialize(&mut de)
+    .and_then(|dto| de.end().map(|()| dto))
+    .map_err(|e| DecodeError::Syntax(e.to_string()))?;
+    let dto = match dto {
+        Some(dto) => dto,
+        None => {
+            faults.wrong(&At::Root, Root::EXPECTED, "null");
+            Root::placeholder()
+        }
+    };
+    Ok((dto, faults))
+}
+
+/// The faults found so far, at most `MAX_ERRORS`.
+#[derive(Default)]
+struct Faults(Vec<FieldError>);
+
+impl Faults {
+    fn push(&mut self, path: FieldPath, message: impl Into<String>) {
+        if self.0.len() < MAX_ERRORS {
+            self.0.push(FieldError::new(path, message));
+        }
+    }
+
+    fn wrong(&mut self, at: &At<'_>, expected: &str, found: &str) {
+        self.push(at.path(), format!("expected {expected}, found {found}"));
+    }
+
+    /// Returns true if a fault was recorded at `path` or around it (a fault at `/agents/1`
+    /// covers `/agents/1/id`) or inside it.
+    fn covers(&self, path: &FieldPath) -> bool {
+        self.0
+            .iter()
+            .any(|f| f.path.contains(path) || path.contains(&f.path))
+    }
+
+    fn any_under(&self, key: &'static str) -> bool {
+        self.covers(&FieldPath::new().key(key))
+    }
+}
+
+/// Where the value being read is, as a chain of stack frames: a `FieldPath` is built only
+/// when there is a fault to report.
+enum At<'p> {
+    Root,
+    Key(&'p At<'p>, &'static str),
+    Index(&'p At<'p>, usize),
+}
+
+impl At<'_> {
+    fn path(&self) -> FieldPath {
+        match self {
+            At::Root => FieldPath::new(),
+            At::Key(up, k) => up.path().key(*k),
+            At::Index(up, i) => up.path().index(*i),
+        }
+    }
+}
+
+/// A JSON number, as the parser gave it.
+#[derive(Clone, Copy)]
+enum Num {
+    U(u64),
+    I(i64),
+    F(f64),
+}
+
+impl Num {
+    fn as_f64(self) -> f64 {
+        match self {
+            Num::U(n) => n as f64,
+            Num::I(n) => n as f64,
+            Num::F(n) => n,
+        }
+    }
+}
+
+impl fmt::Display for Num {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Num::U(n) => write!(f, "{n}"),
+            Num::I(n) => write!(f, "{n}"),
+            Num::F(n) => write!(f, "{n}"),
+        }
+    }
+}
+
+/// How a string is shown in a message: quoted, and cut short if long.
+fn found_string(s: &str) -> String {
+    const SHOWN: usize = 40;
+    match s.char_indices().nth(SHOWN) {
+        Some((cut, _)) => format!("the string {:?}…", &s[..cut]),
+        None => format!("the string {s:?}"),
+    }
+}
+
+/// What one value must be: how to take each kind of JSON value, and what stands in for it when
+/// it is at fault. Every kind the shape does not take is a fault that names what was found.
+trait Shape: Sized {
+    type Out;
+    /// For messages: "expected a number, found …".
+    const EXPECTED: &'static str;
+
+    fn placeholder() -> Self::Out;
+
+    fn number(self, cx: &mut Faults, at: &At<'_>, n: Num) -> Self::Out {
+        cx.wrong(at, Self::EXPECTED, &n.to_string());
+        Self::placeholder()
+    }
+
+    fn string(self, cx: &mut Faults, at: &At<'_>, s: &str) -> Self::Out {
+        cx.wrong(at, Self::EXPECTED, &found_string(s));
+        Self::placeholder()
+    }
+
+    fn seq<'de, A: SeqAccess<'de>>(
+        self,
+        cx: &mut Faults,
+        at: &At<'_>,
+        mut a: A,
+    ) -> Result<Self::Out, A::Error> {
+        while a.next_element::<IgnoredAny>()?.is_some() {}
+        cx.wrong(at, Self::EXPECTED, "an array");
+        Ok(Self::placeholder())
+    }
+
+    fn map<'de, A: MapAccess<'de>>(
+        self,
+        cx: &mut Faults,
+        at: &At<'_>,
+        mut a: A,
+    ) -> Result<Self::Out, A::Error> {
+        while a.next_entry::<IgnoredAny, IgnoredAny>()?.is_some() {}
+        cx.wrong(at, Self::EXPECTED, "an object");
+        Ok(Self::placeholder())
+    }
+}
+
+/// Reads one value of shape `S` at `at`. `None` is JSON `null`, which an optional field takes
+/// as absent and a required one as a fault.
+struct Read<'a, 'p, S> {
+    cx: &'a mut Faults,
+    at: &'p At<'p>,
+    shape: S,
+}
+
+impl<'a, 'p, S: Shape> Read<'a, 'p, S> {
+    fn new(cx: &'a mut Faults, at: &'p At<'p>, shape: S) -> Self {
+        Read { cx, at, shape }
+    }
+}
+
+impl<'de, S: Shape> DeserializeSeed<'de> for Read<'_, '_, S> {
+    type Value = Option<S::Out>;
+
+    fn deserialize<D: Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
+        d.deserialize_any(self)
+    }
+}
+
+impl<'de, S: Shape> Visitor<'de> for Read<'_, '_, S> {
+    type Value = Option<S::Out>;
+
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str(S::EXPECTED)
+    }
+
+    fn visit_bool<E: de::Error>(self, v: bool) -> Result<Self::Value, E> {
+        self.cx.wrong(self.at, S::EXPECTED, &v.to_string());
+        Ok(Some(S::placeholder()))
+    }
+
+    fn visit_u64<E: de::Error>(self, v: u64) -> Result<Self::Value, E> {
+        Ok(Some(self.shape.number(self.cx, self.at, Num::U(v))))
+    }
+
+    fn visit_i64<E: de::Error>(self, v: i64) -> Result<Self::Value, E> {
+        Ok(Some(self.shape.number(self.cx, self.at, Num::I(v))))
+    }
+
+    fn visit_f64<E: de::Error>(self, v: f64) -> Result<Self::Value, E> {
+        Ok(Some(self.shape.number(self.cx, self.at, Num::F(v))))
+    }
+
+    fn visit_str<E: de::Error>(self, v: &str) -> Result<Self::Value, E> {
+        Ok(Some(self.shape.string(self.cx, self.at, v)))
+    }
+
+    fn visit_unit<E: de::Error>(self) -> Result<Self::Value, E> {
+        Ok(None)
+    }
+
+    fn visit_none<E: de::Error>(self) -> Result<Self::Value, E> {
+        Ok(None)
+    }
+
+    fn visit_seq<A: SeqAccess<'de>>(self, a: A) -> Result<Self::Value, A::Error> {
+        self.shape.seq(self.cx, self.at, a).map(Some)
+    }
+
+    fn visit_map<A: MapAccess<'de>>(self, a: A) -> Result<Self::Value, A::Error> {
+        self.shape.map(self.cx, self.at, a).map(Some)
+    }
+}
+
+/// A required value: `null` is a fault.
+fn required<S: Shape>(cx: &mut Faults, at: &At<'_>, v: Option<S::Out>) -> S::Out {
+    v.unwrap_or_else(|| {
+        cx.wrong(at, S::EXPECTED, "null");
+        S::placeholder()
+    })
+}
+
+/// An object's keys, each matched against the names a shape knows. An unknown key is a fault
+/// at its own pointer, a repeated one a fault too; both values are skipped.
+struct Keys {
+    names: &'static [&'static str],
+    seen: Vec<bool>,
+}
+
+impl Keys {
+    fn new(names: &'static [&'static str]) -> Keys {
+        Keys {
+            names,
+            seen: vec![false; names.len()],
+        }
+    }
+
+    /// The next known key's index, with its value still to read; `None` at the object's end.
+    fn next<'de, A: MapAccess<'de>>(
+        &mut self,
+        cx: &mut Faults,
+        at: &At<'_>,
+        a: &mut A,
+    ) -> Result<Option<usize>, A::Error> {
+        while let Some(key) = a.next_key_seed(KeySeed(self.names))? {
+            match key {
+                Key::Known(i) if !self.seen[i] => {
+                    self.seen[i] = true;
+                    return Ok(Some(i));
+                }
+                Key::Known(i) => {
+                    cx.push(at.path().key(self.names[i]), "given more than once");
+                }
+                Key::Unknown(name) => {
+                    let known = self.names.join(", ");
+                    cx.push(
+                        at.path().key(name),
+                        format!("unknown field; the fields here are {known}"),
+                    );
+                }
+            }
+            a.next_value::<IgnoredAny>()?;
+        }
+        Ok(None)
+    }
+
+    /// Records a fault for each of `names` that was not given.
+    fn require(&self, cx: &mut Faults, at: &At<'_>, names: &[&'static str]) {
+        for name in names {
+            let i = self.names.iter().position(|n| n == name);
+            if !i.is_some_and(|i| self.seen[i]) {
+                cx.push(at.path().key(*name), "required, but missing");
+            }
+        }
+    }
+}
+
+enum Key {
+    Known(usize),
+    Unknown(String),
+}
+
+struct KeySeed(&'static [&'static str]);
+
+impl<'de> DeserializeSeed<'de> for KeySeed {
+    type Value = Key;
+
+    fn deserialize<D: Deserializer<'de>>(self, d: D) -> Result<Key, D::Error> {
+        d.deserialize_str(self)
+    }
+}
+
+impl Visitor<'_> for KeySeed {
+    type Value = Key;
+
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("a field name")
+    }
+
+    fn visit_str<E: de::Error>(self, v: &str) -> Result<Key, E> {
+        Ok(match self.0.iter().position(|n| *n == v) {
+            Some(i) => Key::Known(i),
+            None => Key::Unknown(v.to_string()),
+        })
+    }
+}
+
+#[derive(Clone, Copy)]
+struct Number;
+
+impl Shape for Number {
+    type Out = f64;
+    const EXPECTED: &'static str = "a number";
+
+    fn placeholder() -> f64 {
+        0.0
+    }
+
+    fn number(self, _: &mut Faults, _: &At<'_>, n: Num) -> f64 {
+        n.as_f64()
+    }
+}
+
+/// A whole number of at least 0 (the range a field allows is checked later, by its rule).
+#[derive(Clone, Copy)]
+struct Count;
+
+impl Shape for Count {
+    type Out = u64;
+    const EXPECTED: &'static str = "a whole number of at least 0";
+
+    fn placeholder() -> u64 {
+        0
+    }
+
+    fn number(self, cx: &mut Faults, at: &At<'_>, n: Num) -> u64 {
+        match n {
+            Num::U(v) => v,
+            _ => {
+                cx.wrong(at, Self::EXPECTED, &n.to_string());
+                0
+            }
+        }
+    }
+}
+
+#[derive(Clone, Copy)]
+struct Text;
+
+impl Shape for Text {
+    type Out = String;
+    const EXPECTED: &'static str = "a string";
+
+    fn placeholder() -> String {
+        String::new()
+    }
+
+    fn string(self, _: &mut Faults, _: &At<'_>, s: &str) -> String {
+        s.to_string()
+    }
+}
+
+/// An id: a string or an integer. A faulty one stands in as absent (a default id).
+#[derive(Clone, Copy)]
+struct IdShape;
+
+impl Shape for IdShape {
+    type Out = Option<Id>;
+    const EXPECTED: &'static str = "an integer or a string";
+
+    fn placeholder() -> Option<Id> {
+        None
+    }
+
+    fn number(self, cx: &mut Faults, at: &At<'_>, n: Num) -> Option<Id> {
+        match n {
+            Num::U(v) => Some(Id::integer(v)),
+            Num::I(v) => Some(Id::integer(v)),
+            Num::F(_) => {
+                cx.wrong(at, Self::EXPECTED, &n.to_string());
+                None
+            }
+        }
+    }
+
+    fn string(self, _: &mut Faults, _: &At<'_>, s: &str) -> Option<Id> {
+        Some(Id::text(s))
+    }
+}
+
+/// A point `[x, y]`.
+#[derive(Clone, Copy)]
+struct Point;
+
+impl Shape for Point {
+    type Out = [f64; 2];
+    const EXPECTED: &'static str = "an array of two numbers";
+
+    fn placeholder() -> [f64; 2] {
+        [0.0, 0.0]
+    }
+
+    fn seq<'de, A: SeqAccess<'de>>(
+        self,
+        cx: &mut Faults,
+        at: &At<'_>,
+        mut a: A,
+    ) -> Result<[f64; 2], A::Error> {
+        let mut out = [0.0; 2];
+        let mut n = 0;
+        loop {
+            let here = At::Index(at, n);
+            match a.next_element_seed(Read::new(cx, &here, Number))? {
+                None => break,
+                Some(v) => {
+                    let v = required::<Number>(cx, &here, v);
+                    if let Some(slot) = out.get_mut(n) {
+                        *slot = v;
+                    }
+                    n += 1;
+                }
+            }
+        }
+        if n != 2 {
+            let found = match n {
+                1 => "1 element".to_string(),
+                n => format!("{n} elements"),
+            };
+            cx.wrong(at, Self::EXPECTED, &found);
+        }
+        Ok(out)
+    }
+}
+
+/// An array of values of one shape.
+#[derive(Clone, Copy)]
+struct List<S>(S);
+
+impl<S: Shape + Copy> Shape for List<S> {
+    type Out = Vec<S::Out>;
+    const EXPECTED: &'static str = "an array";
+
+    fn placeholder() -> Vec<S::Out> {
+        Vec::new()
+    }
+
+    fn seq<'de, A: SeqAccess<'de>>(
+        self,
+        cx: &mut Faults,
+        at: &At<'_>,
+        mut a: A,
+    ) -> Result<Vec<S::Out>, A::Error> {
+        let mut out = Vec::with_capacity(a.size_hint().unwrap_or(0).min(4096));
+        loop {
+            let here = At::Index(at, out.len());
+            match a.next_element_seed(Read::new(cx, &here, self.0))? {
+                None => return Ok(out),
+                Some(v) => out.push(required::<S>(cx, &here, v)),
+            }
+        }
+    }
+}
+
+#[derive(Clone, Copy)]
+struct AgentShape;
+
+impl Shape for AgentShape {
+    type Out = AgentDto;
+    const EXPECTED: &'static str = "an object (an agent)";
+
+    fn placeholder() -> AgentDto {
+        AgentDto {
+            id: None,
+            depot: [0.0, 0.0],
+        }
+    }
+
+    fn map<'de, A: MapAccess<'de>>(
+        self,
+        cx: &mut Faults,
+        at: &At<'_>,
+        mut a: A,
+    ) -> Result<AgentDto, A::Error> {
+        let mut out = Self::placeholder();
+        let mut keys = Keys::new(&["id", "depot"]);
+        while let Some(i) = keys.next(cx, at, &mut a)? {
+            let here = At::Key(at, keys.names[i]);
+            match i {
+                0 => out.id = a.next_value_seed(Read::new(cx, &here, IdShape))?.flatten(),
+                _ => {
+                    let v = a.next_value_seed(Read::new(cx, &here, Point))?;
+                    out.depot = required::<Point>(cx, &here, v);
+                }
+            }
+        }
+        keys.require(cx, at, &["depot"]);
+        Ok(out)
+    }
+}
+
+#[derive(Clone, Copy)]
+struct TaskShape;
+
+impl Shape for TaskShape {
+    type Out = TaskDto;
+    const EXPECTED: &'static str = "an object (a task)";
+
+    fn placeholder() -> TaskDto {
+        TaskDto {
+            id: None,
+            location: [0.0, 0.0],
+        }
+    }
+
+    fn map<'de, A: MapAccess<'de>>(
+        self,
+        cx: &mut Faults,
+        at: &At<'_>,
+        mut a: A,
+    ) -> Result<TaskDto, A::Error> {
+        let mut out = Self::placeholder();
+        let mut keys = Keys::new(&["id", "location"]);
+        while let Some(i) = keys.next(cx, at, &mut a)? {
+            let here = At::Key(at, keys.names[i]);
+            match i {
+                0 => out.id = a.next_value_seed(Read::new(cx, &here, IdShape))?.flatten(),
+                _ => {
+                    let v = a.next_value_seed(Read::new(cx, &here, Point))?;
+                    out.location = required::<Point>(cx, &here, v);
+                }
+            }
+        }
+        keys.require(cx, at, &["location"]);
+        Ok(out)
+    }
+}
+
+struct OptionsShape;
+
+impl Shape for OptionsShape {
+    type Out = OptionsDto;
+    const EXPECTED: &'static str = "an object (the options)";
+
+    fn placeholder() -> OptionsDto {
+        OptionsDto::default()
+    }
+
+    fn map<'de, A: MapAccess<'de>>(
+        self,
+        cx: &mut Faults,
+        at: &At<'_>,
+        mut a: A,
+    ) -> Result<OptionsDto, A::Error> {
+        let mut o = OptionsDto::default();
+        let mut keys = Keys::new(&[
+            "algorithm",
+            "neighbors",
+            "seed",
+            "time_limit_s",
+            "max_passes",
+            "iterations",
+        ]);
+        while let Some(i) = keys.next(cx, at, &mut a)? {
+            let here = At::Key(at, keys.names[i]);
+            match i {
+                0 => {
+                    o.algorithm = match a.next_value_seed(Read::new(cx, &here, Text))? {
+                        None => None,
+                        Some(s) => match s.as_str() {
+                            "paper" => Some(AlgorithmDto::Paper),
+                            "fast" => Some(AlgorithmDto::Fast),
+                            // A string of the wrong kind has been reported already.
+                            _ if cx.covers(&here.path()) => None,
+                            _ => {
+                                cx.wrong(&here, r#""paper" or "fast""#, &found_string(&s));
+                                None
+                            }
+                        },
+                    }
+                }
+                1 => o.neighbors = a.next_value_seed(Read::new(cx, &here, Count))?,
+                2 => o.seed = a.next_value_seed(Read::new(cx, &here, Count))?,
+                3 => o.time_limit_s = a.next_value_seed(Read::new(cx, &here, Number))?,
+                4 => o.max_passes = a.next_value_seed(Read::new(cx, &here, Count))?,
+                _ => o.iterations = a.next_value_seed(Read::new(cx, &here, Count))?,
+            }
+        }
+        Ok(o)
+    }
+}
+
+/// The distance: its fields are read in any order, then checked against its `type`.
+struct DistanceShape;
+
+impl Shape for DistanceShape {
+    type Out = Option<DistanceDto>;
+    const EXPECTED: &'static str = "an object (the distance)";
+
+    fn placeholder() -> Option<DistanceDto> {
+        None
+    }
+
+    fn map<'de, A: MapAccess<'de>>(
+        self,
+        cx: &mut Faults,
+        at: &At<'_>,
+        mut a: A,
+    ) -> Result<Option<DistanceDto>, A::Error> {
+        const TYPES: &str = r#""euclidean", "geographic", "matrix" or "obstacles""#;
+        let mut keys = Keys::new(&["type", "matrix", "polygons", "resolution"]);
+        let (mut kind, mut matrix, mut polygons, mut resolution) = (None, None, None, None);
+        while let Some(i) = keys.next(cx, at, &mut a)? {
+            let here = At::Key(at, keys.names[i]);
+            match i {
+                0 => {
+                    let v = a.next_value_seed(Read::new(cx, &here, Text))?;
+                    kind = Some(required::<Text>(cx, &here, v));
+                }
+                1 => {
+                    let v = a.next_value_seed(Read::new(cx, &here, List(List(Number))))?;
+                    matrix = Some(required::<List<List<Number>>>(cx, &here, v));
+                }
+                2 => {
+                    let v = a.next_value_seed(Read::new(cx, &here, List(List(Point))))?;
+                    polygons = Some(required::<List<List<Point>>>(cx, &here, v));
+                }
+                _ => resolution = a.next_value_seed(Read::new(cx, &here, Number))?,
+            }
+        }
+        keys.require(cx, at, &["type"]);
+        let type_at = At::Key(at, "type");
+        let Some(kind) = kind else {
+            return Ok(None);
+        };
+        // Which of the other fields each type has.
+        let (fields, dto): (&[&str], _) = match kind.as_str() {
+            "euclidean" => (&[], Some(DistanceDto::Euclidean)),
+            "geographic" => (&[], Some(DistanceDto::Geographic)),
+            "matrix" => (
+                &["matrix"],
+                Some(DistanceDto::Matrix {
+                    matrix: matrix.take().unwrap_or_default(),
+                }),
+            ),
+            "obstacles" => (
+                &["polygons", "resolution"],
+                Some(DistanceDto::Obstacles {
+                    polygons: polygons.take().unwrap_or_default(),
+                    resolution: resolution.take(),
+                }),
+            ),
+            _ if cx.covers(&type_at.path()) => return Ok(None),
+            other => {
+                cx.wrong(&type_at, TYPES, &found_string(other));
+                return Ok(None);
+            }
+        };
+        for (name, given) in [
+            ("matrix", matrix.is_some()),
+            ("polygons", polygons.is_some()),
+            ("resolution", resolution.is_some()),
+        ] {
+            if given && !fields.contains(&name) {
+                cx.push(
+                    at.path().key(name),
+                    format!("unknown field for a {kind:?} distance"),
+                );
+            }
+        }
+        match kind.as_str() {
+            "matrix" => keys.require(cx, at, &["matrix"]),
+            "obstacles" => keys.require(cx, at, &["polygons"]),
+            _ => {}
+        }
+        Ok(dto)
+    }
+}
+
+struct Root;
+
+impl Shape for Root {
+    type Out = ProblemDto;
+    const EXPECTED: &'static str = "an object (a problem)";
+
+    fn placeholder() -> ProblemDto {
+        ProblemDto {
+            agents: Vec::new(),
+            tasks: Vec::new(),
+            options: None,
+            distance: None,
+        }
+    }
+
+    fn map<'de, A: MapAccess<'de>>(
+        self,
+        cx: &mut Faults,
+        at: &At<'_>,
+        mut a: A,
+    ) -> Result<ProblemDto, A::Error> {
+        let mut p = Self::placeholder();
+        let mut keys = Keys::new(&["agents", "tasks", "options", "distance"]);
+        while let Some(i) = keys.next(cx, at, &mut a)? {
+            let here = At::Key(at, keys.names[i]);
+            match i {
+                0 => {
+                    let v = a.next_value_seed(Read::new(cx, &here, List(AgentShape)))?;
+                    p.agents = required::<List<AgentShape>>(cx, &here, v);
+                }
+                1 => {
+                    let v = a.next_value_seed(Read::new(cx, &here, List(TaskShape)))?;
+                    p.tasks = required::<List<TaskShape>>(cx, &here, v);
+                }
+                2 => p.options = a.next_value_seed(Read::new(cx, &here, OptionsShape))?,
+                _ => {
+                    p.distance = a
+                        .next_value_seed(Read::new(cx, &here, DistanceShape))?
+                        .flatten()
+                }
+            }
+        }
+        keys.require(cx, at, &["agents", "tasks"]);
+        Ok(p)
+    }
+}
+
+/// Applies every rule beyond the body's structure and builds the problem. `faults` holds the
+/// structural faults already found; a rule's verdict on a value at fault is dropped.
+fn validate(dto: ProblemDto, mut faults: Faults, caps: &Caps) -> Result<Decoded, ProblemError> {
+    let refuse = |faults: Faults| ProblemError { errors: faults.0 };
+    // The size caps first: nothing costly is done for a body over them.
+    let mut over = Faults::default();
+    if dto.agents.len() > caps.max_agents {
+        over.push(
+            FieldPath::new().key("agents"),
+            format!("at most {} agents are accepted", caps.max_agents),
+        );
+    }
+    if dto.tasks.len() > caps.max_tasks {
+        over.push(
+            FieldPath::new().key("tasks"),
+            format!("at most {} tasks are accepted", caps.max_tasks),
+        );
+    }
+    let nodes = dto.agents.len() + dto.tasks.len();
+    if matches!(dto.distance, Some(DistanceDto::Obstacles { .. }))
+        && table_bytes(nodes) > caps.max_table_bytes
+    {
+        over.push(
+            FieldPath::new().key("distance"),
+            format!(
+                "{nodes} nodes need a {} MiB distance table; at most {} MiB is allowed",
+                table_bytes(nodes) >> 20,
+                caps.max_table_bytes >> 20
+            ),
+        );
+    }
+    if !over.0.is_empty() {
+        return Err(refuse(over));
+    }
+
+    let mut rules = Faults::default();
+    check_magnitudes(&dto, &mut rules);
+    let options = options(dto.options.unwrap_or_default(), &mut rules);
+    let distance = match dto.distance {
+        _ if faults.any_under("distance") || rules.any_under("distance") => None,
+        None | Some(DistanceDto::Euclidean) => Some(Distance::Euclidean),
+        Some(DistanceDto::Geographic) => Some(Distance::Geographic),
+        Some(DistanceDto::Matrix { matrix }) => match Matrix::from_rows(matrix) {
+            Ok(m) => Some(Distance::Matrix(Arc::new(m))),
+            Err(e) => {
+                e.into_iter().for_each(|f| rules.push(f.path, f.message));
+                None
+            }
+        },
+        Some(DistanceDto::Obstacles {
+            polygons,
+            resolution,
+        }) => match Obstacles::new(polygons, resolution) {
+            Ok(o) => Some(Distance::Obstacles(Arc::new(o))),
+            Err(e) => {
+                e.into_iter().for_each(|f| rules.push(f.path, f.message));
+                None
+            }
+        },
+    };
+    let integer_ids: Vec<usize> = dto
+        .agents
+        .iter()
+        .map(|a| &a.id)
+        .chain(dto.tasks.iter().map(|t| &t.id))
+        .enumerate()
+        .filter(|(_, id)| id.as_ref().is_some_and(Id::is_integer))
+        .map(|(node, _)| node)
+        .collect();
+    let agents: Vec<Agent> = name(dto.agents.iter().map(|a| a.id.as_ref()))
+        .zip(&dto.agents)
+        .map(|(id, a)| Agent { id, depot: a.depot })
+        .collect();
+    let tasks: Vec<Task> = name(dto.tasks.iter().map(|t| t.id.as_ref()))
+        .zip(&dto.tasks)
+        .map(|(id, t)| Task {
+            id,
+            location: t.location,
+        })
+        .collect();
+    // Obstacle geometry is checked only on a body with no other fault: a stand-in point could
+    // be reported as lying inside a polygon.
+    let clean = faults.0.is_empty() && rules.0.is_empty();
+    let (built, refused) = match distance {
+        Some(d) if clean || !matches!(d, Distance::Obstacles(_)) => {
+            match Problem::new(agents, tasks, d) {
+                Ok(p) => (Some(p), Vec::new()),
+                Err(e) => (None, e.errors),
+            }
+        }
+        _ => (None, Problem::check_members(&agents, &tasks)),
+    };
+    for f in rules.0.into_iter().chain(refused) {
+        if !faults.covers(&f.path) {
+            faults.push(f.path, f.message);
+        }
+    }
+    match built {
+        Some(mut problem) if faults.0.is_empty() => {
+            problem.set_integer_ids(integer_ids);
+            Ok(Decoded { problem, options })
+        }
+        _ => Err(refuse(faults)),
+    }
+}
+
+/// The solver's ids for a list: each given id's text, and for each element without one its
+/// index (`"0"`, `"1"`, …), or when a given id already holds that name, the next number free.
+/// The numbers tried only grow along the list, so this is linear.
+fn name<'a, I>(ids: I) -> impl Iterator<Item = String> + 'a
+where
+    I: Iterator<Item = Option<&'a Id>> + Clone + 'a,
+{
+    let taken: HashSet<&str> = ids.clone().flatten().map(Id::as_str).collect();
+    let mut next = 0usize;
+    ids.enumerate().map(move |(i, id)| match id {
+        Some(id) => id.as_str().to_string(),
+        None => {
+            next = next.max(i);
+            while taken.contains(next.to_string().as_str()) {
+                next += 1;
+            }
+            next += 1;
+            (next - 1).to_string()
+        }
+    })
+}
+
+/// Refuses coordinates and distances beyond ±`MAX_COORDINATE`, one fault per point or row.
+fn check_magnitudes(dto: &ProblemDto, out: &mut Faults) {
+    let mut check = |path: FieldPath, values: &[f64]| {
+        if values.iter().any(|v| v.abs() > MAX_COORDINATE) {
+            out.push(path, format!("values must lie within ±{MAX_COORDINATE:e}"));
+        }
+    };
+    for (i, a) in dto.agents.iter().enumerate() {
+        check(
+            FieldPath::new().key("agents").index(i).key("depot"),
+            &a.depot,
+        );
+    }
+    for (i, t) in dto.tasks.iter().enumerate() {
+        check(
+            FieldPath::new().key("tasks").index(i).key("location"),
+            &t.location,
+        );
+    }
+    let distance = FieldPath::new().key("distance");
+    match &dto.distance {
+        Some(DistanceDto::Matrix { matrix }) => {
+            for (i, row) in matrix.iter().enumerate() {
+                check(distance.clone().key("matrix").index(i), row);
+            }
+        }
+        Some(DistanceDto::Obstacles { polygons, .. }) => {
+            for (j, poly) in polygons.iter().enumerate() {
+                for (i, v) in poly.iter().enumerate() {
+                    check(distance.clone().key("polygons").index(j).index(i), v);
+                }
+            }
+        }
+        _ => {}
+    }
+}
+
+/// The options' ranges; a value out of range is reported and the default used.
+fn options(dto: OptionsDto, out: &mut Faults) -> Options {
+    let mut o = Options::default();
+    let at = |k| FieldPath::new().key("options").key(k);
+    if let Some(a) = dto.algorithm {
+        o.algorithm = match a {
+            AlgorithmDto::Paper => Algorithm::Paper,
+            AlgorithmDto::Fast => Algorithm::Fast,
+        };
+    }
+    if let Some(m) = dto.neighbors {
+        if (1..=MAX_NEIGHBORS).contains(&m) {
+            o.neighbors = m as usize;
+        } else {
+            out.push(
+                at("neighbors"),
+                format!("must be between 1 and {MAX_NEIGHBORS}, not {m}"),
+            );
+        }
+    }
+    if let Some(s) = dto.seed {
+        o.seed = s;
+    }
+    if let Some(t) = dto.time_limit_s {
+        if t.is_finite() && t > 0.0 && t <= MAX_TIME_LIMIT_S {
+            o.time_limit = Some(Duration::from_secs_f64(t));
+        } else {
+            out.push(
+                at("time_limit_s"),
+                format!("must be more than 0 and at most {MAX_TIME_LIMIT_S} seconds, not {t}"),
+            );
+        }
+    }
+    if let Some(p) = dto.max_passes {
+        match u32::try_from(p) {
+            Ok(p) => o.max_passes = Some(p),
+            Err(_) => out.push(
+                at("max_passes"),
+                format!("must be at most {}, not {p}", u32::MAX),
+            ),
+        }
+    }
+    if let Some(i) = dto.iterations {
+        if (1..=MAX_ITERATIONS).contains(&i) {
+            o.iterations = Some(i);
+        } else {
+            out.push(
+                at("iterations"),
+                format!("must be between 1 and {MAX_ITERATIONS}, not {i}"),
+            );
+        }
+    }
+    o
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn run(s: &str) -> Result<Decoded, DecodeError> {
+        decode(s.as_bytes(), &Caps::default())
+    }
+
+    fn faults(s: &str) -> Vec<(String, String)> {
+        match run(s) {
+            Err(DecodeError::Invalid(p)) => p
+                .errors
+                .iter()
+                .map(|f| (f.path.pointer(), f.message.clone()))
+                .collect(),
+            Err(DecodeError::Syntax(e)) => panic!("syntax error {e}"),
+            Ok(_) => panic!("{s} decoded"),
+        }
+    }
+
+    fn pointers(s: &str) -> Vec<String> {
+        faults(s).into_iter().map(|(p, _)| p).collect()
+    }
+
+    #[test]
+    fn the_documented_example_decodes() {
+        let d = run(
+            r#"{"agents": [{"id": "uav-1", "depot": [0.1, 0.2]}], "tasks": [{"id": "t-1", "location": [0.5, 0.5]}],
+               "options": {"algorithm": "fast", "neighbors": 5, "seed": 1, "time_limit_s": 30}}"#,
+        )
+        .unwrap();
+        assert_eq!(d.problem.agents()[0].id, "uav-1");
+        assert_eq!(d.options.time_limit, Some(Duration::from_secs(30)));
+        assert_eq!(d.options.algorithm, Algorithm::Fast);
+        assert_eq!(d.options.neighbors, 5);
+    }
+
+    #[test]
+    fn null_optional_fields_are_absent() {
+        let d = run(r#"{"agents": [{"id": null, "depot": [0, 0]}], "tasks": [{"location": [1, 1]}], "options": {"seed": null}, "distance": null}"#).unwrap();
+        assert_eq!(d.problem.agents()[0].id, "0");
+        assert_eq!(*d.problem.distance(), Distance::Euclidean);
+    }
+
+    #[test]
+    fn ids_default_to_the_index() {
+        let d = run(r#"{"agents": [{"depot": [0, 0]}], "tasks": [{"location": [1, 1]}, {"location": [2, 2]}]}"#).unwrap();
+        assert_eq!(d.problem.tasks()[1].id, "1");
+    }
+
+    #[test]
+    fn default_ids_skip_the_ids_given() {
+        let d = run(r#"{"agents": [{"depot": [0, 0]}], "tasks": [{"id": "1", "location": [1, 1]}, {"location": [2, 2]}, {"id": 2, "location": [3, 3]}, {"location": [4, 4]}, {"location": [5, 5]}]}"#).unwrap();
+        let ids: Vec<&str> = d.problem.tasks().iter().map(|t| t.id.as_str()).collect();
+        assert_eq!(ids, ["1", "3", "2", "4", "5"]);
+        let d = run(r#"{"agents": [{"depot": [0, 0]}], "tasks": [{"location": [1, 1]}, {"id": "0", "location": [2, 2]}, {"location": [3, 3]}]}"#).unwrap();
+        let ids: Vec<&str> = d.problem.tasks().iter().map(|t| t.id.as_str()).collect();
+        assert_eq!(ids, ["1", "0", "2"]);
+    }
+
+    #[test]
+    fn integer_ids_are_accepted_and_remembered() {
+        let d = run(r#"{"agents": [{"id": 7, "depot": [0, 0]}, {"id": "7b", "depot": [0, 0]}], "tasks": [{"id": -2, "location": [1, 1]}, {"id": "3", "location": [2, 2]}]}"#).unwrap();
+        let p = &d.problem;
+        assert_eq!(p.agents()[0].id, "7");
+        assert_eq!(Id::of_agent(p, 0), Id::integer(7));
+        assert_eq!(Id::of_agent(p, 1), Id::text("7b"));
+        assert_eq!(Id::of_task(p, 0), Id::integer(-2));
+        assert_eq!(Id::of_task(p, 1), Id::text("3"));
+    }
+
+    #[test]
+    fn an_integer_and_a_string_with_the_same_digits_collide() {
+        let f = faults(
+            r#"{"agents": [{"depot": [0, 0]}], "tasks": [{"id": 1, "location": [1, 1]}, {"id": "1", "location": [2, 2]}]}"#,
+        );
+        assert_eq!(f.len(), 1, "{f:?}");
+        assert_eq!(f[0].0, "/tasks/1/id");
+        assert!(f[0].1.contains("duplicate"), "{f:?}");
+    }
+
+    #[test]
+    fn ids_of_other_kinds_are_refused() {
+        let f = faults(
+            r#"{"agents": [{"id": 1.5, "depot": [0, 0]}], "tasks": [{"id": true, "location": [1, 1]}]}"#,
+        );
+        assert_eq!(
+            f,
+            [
+                (
+                    "/agents/0/id".into(),
+                    "expected an integer or a string, found 1.5".into()
+                ),
+                (
+                    "/tasks/0/id".into(),
+                    "expected an integer or a string, found true".into()
+                ),
+            ]
+        );
+    }
+
+    #[test]
+    fn type_errors_carry_their_pointer() {
+        assert_eq!(
+            pointers(
+                r#"{"agents": [{"depot": [0, 0]}], "tasks": [{"location": [1, 1]}, {"location": [2]}]}"#
+            ),
+            ["/tasks/1/location"]
+        );
+        assert_eq!(
+            pointers(r#"{"agents": [{"depot": "x"}], "tasks": [{"location": [1, 1]}]}"#),
+            ["/agents/0/depot"]
+        );
+        assert_eq!(
+            pointers(r#"{"agents": [{"depot": [0, "y"]}], "tasks": [{"location": [1, 1]}]}"#),
+            ["/agents/0/depot/1"]
+        );
+    }
+
+    #[test]
+    fn messages_say_what_was_expected_and_found_without_rust_types() {
+        let f = faults(
+            r#"{"agents": [{"depot": "x"}], "tasks": [{"location": [1, 1]}], "options": {"seed": -1, "neighbors": 2.5}}"#,
+        );
+        let messages: Vec<&str> = f.iter().map(|(_, m)| m.as_str()).collect();
+        assert_eq!(
+            messages,
+            [
+                r#"expected an array of two numbers, found the string "x""#,
+                "expected a whole number of at least 0, found -1",
+                "expected a whole number of at least 0, found 2.5",
+            ]
+        );
+        for m in messages {
+            for rust in ["f64", "u64", "u32", "usize", "struct", "variant"] {
+                assert!(!m.contains(rust), "{m}");
+            }
+        }
+    }
+
+    #[test]
+    fn every_fault_is_reported_at_its_pointer() {
+        let f = pointers(
+            r#"{"agents": [{"id": "a", "depot": [0, 0]}, {"id": "a", "depot": "here"}],
+                "tasks": [{"location": [1, 1], "colour": "red"}],
+                "options": {"neighbors": 0, "speeed": 2}}"#,
+        );
+        assert_eq!(
+            f,
+            [
+                "/agents/1/depot",
+                "/tasks/0/colour",
+                "/options/speeed",
+                "/options/neighbors",
+                "/agents/1/id"
+            ]
+        );
+    }
+
+    #[test]
+    fn the_number_of_faults_is_capped() {
+        let tasks: Vec<String> = (0..500)
+            .map(|_| r#"{"location": "x"}"#.to_string())
+            .collect();
+        let body = format!(
+            r#"{{"agents": [{{"depot": [0, 0]}}], "tasks": [{}]}}"#,
+            tasks.join(",")
+        );
+        let f = faults(&body);
+        assert_eq!(f.len(), MAX_ERRORS);
+        assert_eq!(f[99].0, "/tasks/99/location");
+    }
+
+    #[test]
+    fn unknown_fields_are_named_at_their_own_pointer() {
+        assert_eq!(
+            pointers(
+                r#"{"agents": [{"depot": [0, 0]}], "tasks": [{"location": [1, 1]}], "colour": "red"}"#
+            ),
+            ["/colour"]
+        );
+        assert_eq!(
+            pointers(
+                r#"{"agents": [{"depot": [0, 0]}], "tasks": [{"location": [1, 1]}], "distance": {"type": "euclidean", "x": 1}}"#
+            ),
+            ["/distance/x"]
+        );
+        assert_eq!(
+            pointers(
+                r#"{"agents": [{"depot": [0, 0]}], "tasks": [{"location": [1, 1]}], "distance": {"type": "euclidean", "matrix": [[0]]}}"#
+            ),
+            ["/distance/matrix"]
+        );
+        // A key holding `/` or `~` is escaped as RFC 6901 says.
+        assert_eq!(
+            pointers(
+                r#"{"agents": [{"depot": [0, 0]}], "tasks": [{"location": [1, 1]}], "a/b~c": 1}"#
+            ),
+            ["/a~1b~0c"]
+        );
+    }
+
+    #[test]
+    fn iterations_errors_name_their_field() {
+        assert_eq!(
+            pointers(
+                r#"{"agents": [{"depot": [0, 0]}], "tasks": [{"location": [1, 1]}], "options": {"iterations": 0}}"#
+            ),
+            ["/options/iterations"]
+        );
+        assert_eq!(
+            pointers(
+                r#"{"agents": [{"depot": [0, 0]}], "tasks": [{"location": [1, 1]}], "options": {"iterations": "many"}}"#
+            ),
+            ["/options/iterations"]
+        );
+    }
+
+    #[test]
+    fn a_time_limit_past_the_ceiling_says_the_ceiling() {
+        let f = faults(
+            r#"{"agents": [{"depot": [0, 0]}], "tasks": [{"location": [1, 1]}], "options": {"time_limit_s": 1e12}}"#,
+        );
+        assert_eq!(f.len(), 1);
+        assert_eq!(f[0].0, "/options/time_limit_s");
+        assert!(f[0].1.contains("at most 1000000000 seconds"), "{f:?}");
+    }
+
+    #[test]
+    fn arrays_are_refused_where_objects_belong() {
+        assert_eq!(
+            faults(r#"[[{"depot":[0,0]}],[{"location":[3,4]}]]"#),
+            [(
+                "".to_string(),
+                "expected an object (a problem), found an array".to_string()
+            )]
+        );
+        assert_eq!(
+            pointers(
+                r#"{"agents": [{"depot": [0, 0]}], "tasks": [{"location": [1, 1]}], "options": [null, null]}"#
+            ),
+            ["/options"]
+        );
+        assert_eq!(
+            pointers(r#"{"agents": [[null, [0, 0]]], "tasks": [{"location": [1, 1]}]}"#),
+            ["/agents/0"]
+        );
+        assert_eq!(pointers("null"), [""]);
+    }
+
+    #[test]
+    fn missing_and_repeated_fields_are_named() {
+        assert_eq!(pointers(r#"{"agents": [{"depot": [0, 0]}]}"#), ["/tasks"]);
+        assert_eq!(
+            pointers(r#"{"agents": [{"id": "x"}], "tasks": [{"location": [1, 1]}]}"#),
+            ["/agents/0/depot"]
+        );
+        assert_eq!(
+            pointers(
+                r#"{"agents": [{"depot": [0, 0]}], "tasks": [{"location": [1, 1]}], "tasks": []}"#
+            ),
+            ["/tasks"]
+        );
+        assert_eq!(
+            pointers(
+                r#"{"agents": [{"depot": [0, 0]}], "tasks": [{"location": [1, 1]}], "distance": {"type": "matrix"}}"#
+            ),
+            ["/distance/matrix"]
+        );
+        assert_eq!(
+            pointers(
+                r#"{"agents": [{"depot": [0, 0]}], "tasks": [{"location": [1, 1]}], "distance": {"type": "manhattan"}}"#
+            ),
+            ["/distance/type"]
+        );
+    }
+
+    #[test]
+    fn semantic_errors_are_all_reported() {
+        let p = pointers(
+            r#"{"agents": [{"id": "a", "depot": [0, 0]}, {"id": "a", "depot": [0, 0]}], "tasks": [{"location": [1, 1]}],
+                          "options": {"neighbors": 0, "time_limit_s": -1}}"#,
+        );
+        assert_eq!(
+            p,
+            [
+                "/options/neighbors",
+                "/options/time_limit_s",
+                "/agents/1/id"
+            ]
+        );
+    }
+
+    #[test]
+    fn matrix_size_is_checked_against_the_nodes() {
+        assert_eq!(
+            pointers(
+                r#"{"agents": [{"depot": [0, 0]}], "tasks": [{"location": [1, 1]}], "distance": {"type": "matrix", "matrix": [[0]]}}"#
+            ),
+            ["/distance/matrix"]
+        );
+    }
+
+    #[test]
+    fn a_fault_elsewhere_does_not_hide_member_faults() {
+        // The distance is unusable, yet the duplicate id is still reported.
+        assert_eq!(
+            pointers(
+                r#"{"agents": [{"depot": [0, 0]}], "tasks": [{"id": "a", "location": [1, 1]}, {"id": "a", "location": [2, 2]}], "distance": {"type": "matrix", "matrix": "x"}}"#
+            ),
+            ["/distance/matrix", "/tasks/1/id"]
+        );
+    }
+
+    #[test]
+    fn coordinates_are_capped() {
+        assert_eq!(
+            pointers(
+                r#"{"agents": [{"depot": [0, 0]}], "tasks": [{"location": [1e13, 1]}], "distance": {"type": "matrix", "matrix": [[0, 1], [-2e12, 0]]}}"#
+            ),
+            ["/tasks/0/location", "/distance/matrix/1"]
+        );
+    }
+
+    #[test]
+    fn size_caps_point_at_the_list() {
+        let caps = Caps {
+            max_agents: 1,
+            ..Caps::default()
+        };
+        let body = br#"{"agents": [{"depot": [0, 0]}, {"depot": [1, 1]}], "tasks": [{"location": [1, 1]}]}"#;
+        match decode(body, &caps) {
+            Err(DecodeError::Invalid(e)) => assert_eq!(e.errors[0].path.pointer(), "/agents"),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn geographic_problems_decode_and_out_of_range_points_are_named() {
+        let d = run(r#"{"agents": [{"depot": [2.35, 48.85]}], "tasks": [{"location": [-0.12, 51.5]}], "distance": {"type": "geographic"}}"#).unwrap();
+        assert_eq!(*d.problem.distance(), Distance::Geographic);
+        assert_eq!(
+            pointers(
+                r#"{"agents": [{"depot": [2.35, 48.85]}], "tasks": [{"location": [1, 1]}, {"location": [181, 0]}], "distance": {"type": "geographic"}}"#
+            ),
+            ["/tasks/1/location"]
+        );
+    }
+
+    #[test]
+    fn distance_fields_come_in_any_order() {
+        let d = run(r#"{"distance": {"matrix": [[0, 1], [1, 0]], "type": "matrix"}, "tasks": [{"location": [1, 1]}], "agents": [{"depot": [0, 0]}]}"#).unwrap();
+        assert!(matches!(d.problem.distance(), Distance::Matrix(_)));
+    }
+
+    #[test]
+    fn malformed_json_is_a_syntax_error() {
+        for body in ["{\"agents\": [", r#"{"agents": [], "tasks": []} x"#, ""] {
+            assert!(matches!(run(body), Err(DecodeError::Syntax(_))), "{body}");
+        }
+    }
+}
