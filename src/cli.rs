@@ -98,7 +98,9 @@ impl From<LayoutArg> for Layout {
 pub enum CliError {
     #[error("{0}")]
     Read(#[from] ReadError),
-    #[error("{path}: {source}")]
+    /// A JSON problem the contract refuses: one `at "POINTER": MESSAGE` line per fault, the
+    /// pointers and messages the API's 422 lists.
+    #[error("{path}: {}", describe(source))]
     Decode { path: String, source: DecodeError },
     #[error("{0}")]
     Usage(String),
@@ -106,6 +108,23 @@ pub enum CliError {
     Write(#[from] std::io::Error),
     #[error("internal error: the solution failed its check: {0}")]
     Check(String),
+}
+
+fn describe(e: &DecodeError) -> String {
+    match e {
+        DecodeError::Syntax(_) => e.to_string(),
+        DecodeError::Invalid(p) => {
+            let n = p.errors.len();
+            let mut out = format!(
+                "the file is JSON but not a valid problem: {n} error{}",
+                if n == 1 { "" } else { "s" }
+            );
+            for f in &p.errors {
+                out.push_str(&format!("\n  at {:?}: {}", f.path.pointer(), f.message));
+            }
+            out
+        }
+    }
 }
 
 /// Reads a problem file of any supported kind, with the options a JSON file carries.

@@ -46,7 +46,7 @@ const CASES: &[Case] = &[
         Some("application/json"),
         "[1, 2]",
         422,
-        None,
+        Some(""),
     ),
     (
         "no agents",
@@ -137,7 +137,7 @@ const CASES: &[Case] = &[
         Some("application/json"),
         r#"{"agents": [{"depot": [0, 0]}], "tasks": [{"location": [1, 1]}], "colour": "red"}"#,
         422,
-        None,
+        Some("/colour"),
     ),
     (
         "huge coordinate",
@@ -253,4 +253,175 @@ async fn a_running_job_has_no_solution_yet() {
     assert_eq!(res.status(), 409);
     let headers = res.headers().clone();
     assert_problem_json("running", 409, &headers, &res.json().await.unwrap());
+}
+
+/// POSTs `body` to `/v1/solve` and returns its status and problem JSON.
+async fn refusal(app: &TestApp, body: &str) -> (u16, Value) {
+    let res = app
+        .client
+        .post(app.url("/v1/solve"))
+        .header("content-type", "application/json")
+        .body(body.to_string())
+        .send()
+        .await
+        .unwrap();
+    (res.status().as_u16(), res.json().await.unwrap())
+}
+
+fn pointers(p: &Value) -> Vec<&str> {
+    p["errors"]
+        .as_array()
+        .unwrap_or_else(|| panic!("no errors in {p}"))
+        .iter()
+        .map(|e| e["pointer"].as_str().unwrap())
+        .collect()
+}
+
+#[tokio::test]
+async fn every_fault_is_reported_at_its_own_pointer() {
+    let app = spawn_app().await;
+    let (status, p) = refusal(
+        &app,
+        r#"{"agents": [{"id": "a", "depot": [0, 0]}, {"id": "a", "depot": "here"}],
+            "tasks": [{"location": [1, 1]}, {"location": [2, 2]}, {"location": [3, 3]}, {"location": [4, 4], "colour": "red"}],
+            "options": {"speeed": 2, "iterations": 0}}"#,
+    )
+    .await;
+    assert_eq!(status, 422, "{p}");
+    assert_eq!(
+        pointers(&p),
+        [
+            "/agents/1/depot",
+            "/tasks/3/colour",
+            "/options/speeed",
+            "/options/iterations",
+            "/agents/1/id"
+        ],
+        "{p}"
+    );
+    assert!(p["detail"].as_str().unwrap().contains("5 errors"), "{p}");
+    for e in p["errors"].as_array().unwrap() {
+        let m = e["message"].as_str().unwrap();
+        for rust in ["f64", "u64", "u32", "struct ", "variant"] {
+            assert!(!m.contains(rust), "a Rust type in {m:?}");
+        }
+    }
+}
+
+#[tokio::test]
+async fn a_time_limit_past_the_ceiling_names_the_ceiling() {
+    let app = spawn_app().await;
+    let (status, p) = refusal(
+        &app,
+        r#"{"agents": [{"depot": [0, 0]}], "tasks": [{"location": [1, 1]}], "options": {"time_limit_s": 1e12}}"#,
+    )
+    .await;
+    assert_eq!(status, 422);
+    assert_eq!(p["errors"][0]["pointer"], "/options/time_limit_s");
+    let message = p["errors"][0]["message"].as_str().unwrap();
+    assert!(message.contains("at most 1000000000 seconds"), "{message}");
+}
+
+#[tokio::test]
+async fn an_array_body_is_refused_with_an_object_expected_at_the_root() {
+    let app = spawn_app().await;
+    let (status, p) = refusal(&app, r#"[[{"depot":[0,0]}],[{"location":[3,4]}]]"#).await;
+    assert_eq!(status, 422, "{p}");
+    assert_eq!(pointers(&p), [""], "{p}");
+    let message = p["errors"][0]["message"].as_str().unwrap();
+    assert!(message.contains("expected an object"), "{message}");
+}
+
+#[tokio::test]
+async fn default_ids_do_not_collide_with_given_ones() {
+    let app = spawn_app().await;
+    let res = app
+        .post_json(
+            "/v1/solve",
+            &serde_json::json!({
+                "agents": [{"depot": [0, 0]}],
+                "tasks": [{"id": "1", "location": [1, 1]}, {"location": [2, 2]}],
+            }),
+        )
+        .await;
+    assert_eq!(res.status(), 200);
+    let s: Value = res.json().await.unwrap();
+    let mut tasks: Vec<&str> = s["routes"][0]["tasks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|t| t.as_str().unwrap())
+        .collect();
+    tasks.sort();
+    assert_eq!(tasks, ["1", "2"], "{s}");
+}
+
+#[tokio::test]
+async fn integer_ids_are_echoed_as_integers_and_strings_as_strings() {
+    let app = spawn_app().await;
+    let body = serde_json::json!({
+        "agents": [{"id": 10, "depot": [0, 0]}, {"id": "u-2", "depot": [5, 5]}],
+        "tasks": [
+            {"id": 1, "location": [1, 1]},
+            {"id": "2", "location": [2, 2]},
+            {"id": 3, "location": [4, 4]},
+            {"id": "t-4", "location": [6, 6]},
+        ],
+    });
+    let res = app.post_json("/v1/solve", &body).await;
+    assert_eq!(res.status(), 200);
+    let s: Value = res.json().await.unwrap();
+    let given = |v: &Value| {
+        body["agents"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .chain(body["tasks"].as_array().unwrap())
+            .any(|e| e["id"] == *v)
+    };
+    let routes = s["routes"].as_array().unwrap();
+    let mut seen = 0;
+    for r in routes {
+        assert!(given(&r["agent"]), "agent {} echoed as given", r["agent"]);
+        for t in r["tasks"].as_array().unwrap() {
+            assert!(given(t), "task {t} echoed as given");
+            seen += 1;
+        }
+    }
+    assert_eq!(seen, 4);
+    for (task, agent) in s["assignment"].as_object().unwrap() {
+        assert!(given(agent), "assignment {task}: {agent}");
+    }
+
+    // The same in the GeoJSON of a job's solution.
+    let id = app.submit(&body).await;
+    app.wait_final(&id).await;
+    let res = app
+        .get(&format!("/v1/jobs/{id}/solution?format=geojson"))
+        .await;
+    assert_eq!(res.status(), 200);
+    let fc: Value = res.json().await.unwrap();
+    let mut ids = 0;
+    for f in fc["features"].as_array().unwrap() {
+        for key in ["agent", "task"] {
+            let v = &f["properties"][key];
+            if !v.is_null() {
+                assert!(given(v), "geojson {key} {v} echoed as given");
+                ids += 1;
+            }
+        }
+    }
+    assert!(ids >= 6 + 4, "{fc}");
+}
+
+#[tokio::test]
+async fn an_integer_id_and_a_string_id_with_the_same_digits_collide() {
+    let app = spawn_app().await;
+    let (status, p) = refusal(
+        &app,
+        r#"{"agents": [{"depot": [0, 0]}], "tasks": [{"id": 1, "location": [1, 1]}, {"id": "1", "location": [2, 2]}]}"#,
+    )
+    .await;
+    assert_eq!(status, 422, "{p}");
+    assert_eq!(pointers(&p), ["/tasks/1/id"], "{p}");
 }

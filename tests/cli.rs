@@ -1,0 +1,104 @@
+//! The CLI's `solve` on JSON problems, through the real binary: it reads a problem with the
+//! same decoder, caps and pointers as the API, and reports every fault the same way.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+/// Writes `body` to a fresh file and runs `mtsp solve` on it.
+fn solve(name: &str, body: &str) -> Output {
+    let dir = std::env::temp_dir().join(format!("mtsp-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path: PathBuf = dir.join(format!("{name}.json"));
+    std::fs::write(&path, body).unwrap();
+    Command::new(env!("CARGO_BIN_EXE_mtsp"))
+        .args(["solve", "--quiet"])
+        .arg(&path)
+        .output()
+        .unwrap()
+}
+
+/// The refusal's `at "POINTER": MESSAGE` lines, as pointers and messages.
+fn faults(out: &Output) -> Vec<(String, String)> {
+    String::from_utf8_lossy(&out.stderr)
+        .lines()
+        .filter_map(|l| l.trim().strip_prefix("at \""))
+        .map(|l| {
+            let (pointer, message) = l.split_once("\": ").unwrap();
+            (pointer.to_string(), message.to_string())
+        })
+        .collect()
+}
+
+fn pointers(out: &Output) -> Vec<String> {
+    faults(out).into_iter().map(|(p, _)| p).collect()
+}
+
+#[test]
+fn a_valid_problem_is_solved_with_its_ids_echoed_as_given() {
+    let out = solve(
+        "valid",
+        r#"{"agents": [{"id": 7, "depot": [0, 0]}], "tasks": [{"id": 1, "location": [1, 1]}, {"id": "1b", "location": [2, 2]}]}"#,
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let s: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(s["routes"][0]["agent"], 7);
+    let tasks = s["routes"][0]["tasks"].as_array().unwrap();
+    assert!(tasks.contains(&serde_json::json!(1)), "{s}");
+    assert!(tasks.contains(&serde_json::json!("1b")), "{s}");
+}
+
+#[test]
+fn the_cli_applies_the_coordinate_cap_as_the_api_does() {
+    let out = solve(
+        "huge",
+        r#"{"agents": [{"depot": [0, 0]}], "tasks": [{"location": [1e300, 1]}]}"#,
+    );
+    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(pointers(&out), ["/tasks/0/location"]);
+}
+
+#[test]
+fn the_cli_refuses_an_array_body() {
+    let out = solve("array", r#"[[{"depot":[0,0]}],[{"location":[3,4]}]]"#);
+    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(
+        faults(&out),
+        [(
+            "".to_string(),
+            "expected an object (a problem), found an array".to_string()
+        )]
+    );
+}
+
+#[test]
+fn the_cli_reports_every_fault_at_its_pointer() {
+    let out = solve(
+        "faults",
+        r#"{"agents": [{"depot": "x"}], "tasks": [{"location": [1, 1], "colour": "red"}],
+            "options": {"iterations": "many", "time_limit_s": 1e12}}"#,
+    );
+    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(
+        pointers(&out),
+        [
+            "/agents/0/depot",
+            "/tasks/0/colour",
+            "/options/iterations",
+            "/options/time_limit_s"
+        ],
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn malformed_json_is_reported_as_such() {
+    let out = solve("malformed", r#"{"agents": ["#);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("malformed JSON"), "{err}");
+}
