@@ -401,6 +401,39 @@ mod tests {
     }
 
     #[test]
+    fn any_key_is_a_path_step_and_pointers_escape_it() {
+        let unknown = String::from("a/b~c");
+        let path = FieldPath::new().key("tasks").index(3).key(unknown);
+        assert_eq!(path.pointer(), "/tasks/3/a~1b~0c");
+        assert!(FieldPath::new().key("tasks").contains(&path));
+        assert!(!path.contains(&FieldPath::new().key("tasks")));
+        assert_eq!(FieldPath::new().pointer(), "");
+    }
+
+    #[test]
+    fn integer_ids_are_remembered_per_node() {
+        let mut p = Problem::new(
+            vec![agent("7", 0.0)],
+            vec![task("t", 1.0), task("2", 2.0)],
+            Distance::Euclidean,
+        )
+        .unwrap();
+        assert!(!p.id_is_integer(0));
+        p.set_integer_ids([0, 2, 99]);
+        assert_eq!(
+            (0..4).map(|n| p.id_is_integer(n)).collect::<Vec<_>>(),
+            [true, false, true, false]
+        );
+    }
+
+    #[test]
+    fn member_checks_need_no_distance() {
+        let errors = Problem::check_members(&[agent("a", 0.0), agent("a", 1.0)], &[]);
+        let pointers: Vec<String> = errors.iter().map(|e| e.path.pointer()).collect();
+        assert_eq!(pointers, ["/tasks", "/agents/1/id"]);
+    }
+
+    #[test]
     fn empty_lists_are_refused() {
         let err = Problem::new(vec![], vec![], Distance::Euclidean).unwrap_err();
         assert_eq!(err.errors.len(), 2);
