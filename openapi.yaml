@@ -9,7 +9,10 @@ info:
 
     Every error is RFC 9457 problem JSON (`application/problem+json`) with `type`, `title`,
     `status`, `detail`, and `errors: [{pointer, message}]` when fields of the body are at
-    fault.
+    fault. A refused problem lists every fault found (at most 100), each at its RFC 6901 JSON
+    pointer into the body (`""` is the whole body, `/tasks/3/colour` an unknown field); the
+    message says what was expected and what was found. `mtsp solve FILE` reads a JSON problem
+    with the same rules and reports the same pointers and messages.
   license:
     name: MIT
     identifier: MIT
@@ -45,6 +48,8 @@ paths:
                 $ref: '#/components/examples/GeographicProblem'
               obstacles:
                 $ref: '#/components/examples/ObstacleProblem'
+              integerIds:
+                $ref: '#/components/examples/IntegerIdProblem'
       responses:
         '202':
           description: Accepted; the job is queued.
@@ -381,6 +386,8 @@ paths:
             examples:
               small:
                 $ref: '#/components/examples/SmallProblem'
+              integerIds:
+                $ref: '#/components/examples/IntegerIdProblem'
       responses:
         '200':
           description: The solution.
@@ -519,14 +526,34 @@ components:
         maximum: 1000000000000
       minItems: 2
       maxItems: 2
+    Id:
+      description: |
+        An agent's or task's name: a string, or an integer of 64 bits (signed or not), as
+        VROOM users send. Each id is echoed back in the solution, its plans and its GeoJSON
+        exactly as given: an integer stays an integer, a string a string. Ids are compared by
+        their text, so `7` and `"7"` are the same id: two agents (or two tasks) so named
+        collide, and the second is refused (422 at its `/id`).
+      oneOf:
+        - type: integer
+          minimum: -9223372036854775808
+          maximum: 18446744073709551615
+        - type: string
+    OptionalId:
+      description: |
+        An `Id`, unique among the agents (or among the tasks). Omitted or null, it defaults to
+        the element's index in its list as a string (`"0"`, `"1"`, …); when an id given in the
+        same list already holds that name, the next number not taken (`[{"id": "1"}, {}]`
+        names the second `"2"`). A default id never collides with a given one.
+      oneOf:
+        - $ref: '#/components/schemas/Id'
+        - type: 'null'
     Agent:
       type: object
       additionalProperties: false
       required: [depot]
       properties:
         id:
-          type: [string, 'null']
-          description: Unique among agents; defaults to the agent's index.
+          $ref: '#/components/schemas/OptionalId'
         depot:
           $ref: '#/components/schemas/Point'
     Task:
@@ -535,8 +562,7 @@ components:
       required: [location]
       properties:
         id:
-          type: [string, 'null']
-          description: Unique among tasks; defaults to the task's index.
+          $ref: '#/components/schemas/OptionalId'
         location:
           $ref: '#/components/schemas/Point'
     Options:
@@ -661,8 +687,12 @@ components:
       type: object
       description: |
         Rules beyond this schema, answered 422 with a pointer: agent ids unique, task ids
-        unique, a `matrix` distance square with one row per node (agents, then tasks), and
-        for `obstacles` the rules in its description.
+        unique (`7` and `"7"` are the same id), a `matrix` distance square with one row per
+        node (agents, then tasks), and for `obstacles` the rules in its description. The
+        server's limits, also answered 422: at most `MTSP_MAX_AGENTS` agents (default 10000,
+        pointer `/agents`) and `MTSP_MAX_TASKS` tasks (default 1000000, pointer `/tasks`);
+        coordinates and distances within ±1e12. Every fault is listed, at most 100; a value
+        already at fault is not judged again by a later rule.
       additionalProperties: false
       required: [agents, tasks]
       properties:
@@ -755,11 +785,11 @@ components:
       required: [agent, tasks, cost]
       properties:
         agent:
-          type: string
+          $ref: '#/components/schemas/Id'
         tasks:
           type: array
           items:
-            type: string
+            $ref: '#/components/schemas/Id'
         cost:
           type: number
         path:
@@ -804,9 +834,11 @@ components:
             $ref: '#/components/schemas/Route'
         assignment:
           type: object
-          description: Task id → agent id.
+          description: >-
+            Task id → agent id. A JSON object's keys are strings, so an integer task id is its
+            digits here; the agent id is echoed as given.
           additionalProperties:
-            type: string
+            $ref: '#/components/schemas/Id'
         passes:
           type: integer
           minimum: 0
@@ -846,7 +878,9 @@ components:
       properties:
         pointer:
           type: string
-          description: A JSON pointer into the request body.
+          description: >-
+            An RFC 6901 JSON pointer into the request body: `""` is the whole body; an unknown
+            field's pointer names it (`/options/speeed`); `~` and `/` in a key are `~0` and `~1`.
         message:
           type: string
     ProblemDetails:
@@ -866,6 +900,8 @@ components:
           type: string
         errors:
           type: array
+          description: Every field at fault, in the order found; at most 100.
+          maxItems: 100
           items:
             $ref: '#/components/schemas/FieldProblem'
   responses:
@@ -912,10 +948,16 @@ components:
             type: urn:mtsp:problem:invalid-problem
             title: Unprocessable Entity
             status: 422
-            detail: 'the body is JSON but not a valid problem: 1 error'
+            detail: 'the body is JSON but not a valid problem: 4 errors'
             errors:
               - pointer: /tasks/17/location
-                message: invalid length 1, expected an array of length 2
+                message: expected an array of two numbers, found 1 element
+              - pointer: /tasks/3/colour
+                message: unknown field; the fields here are id, location
+              - pointer: /options/time_limit_s
+                message: must be more than 0 and at most 1000000000 seconds, not 1000000000000
+              - pointer: /tasks/5/id
+                message: duplicate id "7" (first at tasks[2])
     NotFound:
       description: No such job (or it expired), or no such route.
       content:
@@ -1046,6 +1088,21 @@ components:
           time_limit_s: 2
         distance:
           type: geographic
+    IntegerIdProblem:
+      summary: Integer ids, as VROOM users send; the solution echoes them as integers.
+      value:
+        agents:
+          - id: 1
+            depot: [0.0, 0.0]
+          - id: 2
+            depot: [10.0, 10.0]
+        tasks:
+          - id: 101
+            location: [1.0, 2.0]
+          - id: 102
+            location: [9.0, 8.0]
+          - id: t-3
+            location: [2.0, 9.0]
     ObstacleProblem:
       summary: Two robots in a yard with a wall and a shed; each route comes with its path.
       value:
