@@ -419,9 +419,12 @@ impl Shape for Count {
         0
     }
 
+    /// JSON Schema counts `6323.0` as an integer, so a float with no fraction is a count too
+    /// (up to 2⁵³, where every whole float is exact).
     fn number(self, cx: &mut Faults, at: &At<'_>, n: Num) -> u64 {
         match n {
             Num::U(v) => v,
+            Num::F(v) if v >= 0.0 && v.fract() == 0.0 && v <= 9_007_199_254_740_992.0 => v as u64,
             _ => {
                 cx.wrong(at, Self::EXPECTED, &n.to_string());
                 0
@@ -1244,6 +1247,22 @@ mod tests {
                 r#"{"agents": [{"depot": [0, 0]}], "tasks": [{"location": [1, 1]}], "options": {"iterations": "many"}}"#
             ),
             ["/options/iterations"]
+        );
+    }
+
+    #[test]
+    fn a_whole_float_is_a_count_as_json_schema_says() {
+        let d = run(
+            r#"{"agents": [{"depot": [0, 0]}], "tasks": [{"location": [1, 1]}], "options": {"max_passes": 6323.0, "iterations": 2.0}}"#,
+        )
+        .unwrap_or_else(|_| panic!("a whole float is an integer"));
+        assert_eq!(d.options.max_passes, Some(6323));
+        assert_eq!(d.options.iterations, Some(2));
+        assert_eq!(
+            pointers(
+                r#"{"agents": [{"depot": [0, 0]}], "tasks": [{"location": [1, 1]}], "options": {"max_passes": 2.5}}"#
+            ),
+            ["/options/max_passes"]
         );
     }
 
