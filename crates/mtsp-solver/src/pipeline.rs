@@ -95,7 +95,7 @@ pub(crate) fn run(
         Algorithm::Fast => {
             // One shared depot makes the partition useless (every task is nearest to every
             // depot, so the first agent gets them all); a split giant tour is the start then.
-            let (tours, costs) = if giant::shared_depot(m, k) {
+            let (tours, costs) = if giant::shared_depot(m, k, k + n) {
                 giant::build(
                     m,
                     &cands,

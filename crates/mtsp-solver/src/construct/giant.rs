@@ -17,8 +17,15 @@ use crate::tour::three_opt::ThreeOpt;
 use crate::tour::tour_cost;
 
 /// Whether every agent starts from the same place, which is when a split is a plan.
-pub fn shared_depot(m: &impl Metric, agents: usize) -> bool {
-    (1..agents).all(|a| m.dist(0, a) == 0.0 && m.dist(a, 0) == 0.0)
+///
+/// The same place means the same distances: every agent's row and column equal depot 0's, so
+/// a trip priced from depot 0 costs the same for whichever agent drives it. A zero distance to
+/// depot 0 is not enough in a caller's matrix, where the triangle inequality need not hold
+/// (two depots 0 apart may still see the tasks differently). In the plane and on the sphere
+/// agents at one point have equal distances exactly, so those still take the giant path.
+pub fn shared_depot(m: &impl Metric, agents: usize, nodes: usize) -> bool {
+    (1..agents)
+        .all(|a| (0..nodes).all(|x| m.dist(a, x) == m.dist(0, x) && m.dist(x, a) == m.dist(x, 0)))
 }
 
 /// The tours laid end to end: from each route's end, the nearest unused route start, in either
@@ -167,8 +174,10 @@ fn cut(
 
 #[cfg(test)]
 mod tests {
+    use std::sync::Arc;
+
     use super::*;
-    use crate::metric::Euclid;
+    use crate::metric::{Euclid, Matrix, UserMatrix};
 
     #[test]
     fn resplit_balances_a_lopsided_plan() {
@@ -202,7 +211,24 @@ mod tests {
     #[test]
     fn separate_depots_are_not_shared() {
         let m = Euclid::new(vec![[0.0, 0.0], [0.0, 0.0], [1.0, 0.0], [5.0, 5.0]]);
-        assert!(shared_depot(&m, 2));
-        assert!(!shared_depot(&m, 3));
+        assert!(shared_depot(&m, 2, 4));
+        assert!(!shared_depot(&m, 3, 4));
+    }
+
+    #[test]
+    fn depots_zero_apart_that_see_the_tasks_differently_are_not_shared() {
+        // Two agents 0 apart in a caller's matrix; the second is far from the one task.
+        let rows = vec![
+            vec![0.0, 0.0, 1.0],
+            vec![0.0, 0.0, 9.0],
+            vec![1.0, 9.0, 0.0],
+        ];
+        let m = UserMatrix::new(Arc::new(Matrix::from_rows(rows.clone()).unwrap()));
+        assert!(!shared_depot(&m, 2, 3));
+        let mut same = rows;
+        same[1] = same[0].clone();
+        same[2][1] = same[2][0];
+        let m = UserMatrix::new(Arc::new(Matrix::from_rows(same).unwrap()));
+        assert!(shared_depot(&m, 2, 3));
     }
 }

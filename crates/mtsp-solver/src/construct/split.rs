@@ -6,6 +6,13 @@
 //! inequality), so bisection on T finds the least feasible makespan. This rebalances a whole plan
 //! at once — the move that shifting one task at a time cannot make when routes serve far-apart
 //! clusters.
+//!
+//! Nothing here relies on the triangle inequality for validity, only for optimality: a caller's
+//! road matrix, or great-circle distances rounded near antipodes, may break it, and then a trip
+//! can be shorter than its own prefix, so filling trips greedily up to the whole tour's length
+//! may need more trips than there are. Every cut `cuts` returns still has each trip within its
+//! bound, so bisection stays a sound search; the whole order as one trip is the fallback that
+//! always fits, and the answer is never longer than it.
 
 use crate::metric::Metric;
 
@@ -69,14 +76,15 @@ impl<'a, M: Metric> Giant<'a, M> {
         Some(starts)
     }
 
-    /// The cut with the least makespan, and that makespan as the cut's trips price it.
+    /// The cut with the least makespan (exactly so in a metric), and that makespan as the cut's
+    /// trips price it.
     fn best_cuts(&self, trips: usize) -> (Vec<usize>, f64) {
         let n = self.order.len();
+        let whole = self.trip(0, n - 1);
         let mut lo = (0..n).map(|i| self.trip(i, i)).fold(0.0, f64::max);
-        let mut hi = self.trip(0, n - 1);
-        let mut best = self
-            .cuts(hi, trips)
-            .expect("one trip always fits its own length");
+        let mut hi = whole;
+        // In a metric this cut exists; otherwise the whole order as one trip is the cut at `hi`.
+        let mut best = self.cuts(hi, trips).unwrap_or_else(|| vec![0]);
         if let Some(c) = self.cuts(lo, trips) {
             best = c;
             hi = lo;
@@ -95,6 +103,11 @@ impl<'a, M: Metric> Giant<'a, M> {
             }
         }
         let span = self.makespan(&best);
+        // Only without the triangle inequality can a bounded cut (found at a bound `lo` above
+        // `whole`) be longer than the single trip.
+        if whole < span {
+            return (vec![0], whole);
+        }
         (best, span)
     }
 

@@ -245,7 +245,7 @@ pub fn improve<M: Metric>(
     if nodes - agents < 2 {
         return (plan, None);
     }
-    let shared = giant::shared_depot(m, agents);
+    let shared = giant::shared_depot(m, agents, nodes);
     let mut opt = TourOpt::new(nodes);
     let start = Instant::now();
     let span = budget.deadline.map(|d| d.saturating_duration_since(start));
