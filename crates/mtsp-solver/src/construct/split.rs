@@ -151,8 +151,10 @@ pub fn split(m: &impl Metric, depot: usize, order: &[u32], trips: usize) -> Vec<
 
 #[cfg(test)]
 mod tests {
+    use std::sync::Arc;
+
     use super::*;
-    use crate::metric::Euclid;
+    use crate::metric::{Euclid, Matrix, UserMatrix};
     use crate::tour::tour_cost;
 
     /// Every way to cut `order` (not rotated) into at most `trips` pieces, by brute force.
@@ -210,6 +212,28 @@ mod tests {
             let mut seen: Vec<u32> = tours.concat();
             seen.sort_unstable();
             assert_eq!(seen, order);
+        }
+    }
+
+    #[test]
+    fn a_non_metric_order_is_cut_validly_and_never_above_one_trip() {
+        // From task 1 the way home is long, so the tour's prefix 0 → 1 → 0 outruns the whole
+        // tour 0 → 1 → 2 → 0.
+        let rows = vec![
+            vec![0.0, 1.0, 50.0],
+            vec![100.0, 0.0, 1.0],
+            vec![1.0, 50.0, 0.0],
+        ];
+        let m = UserMatrix::new(Arc::new(Matrix::from_rows(rows).unwrap()));
+        for trips in 1..=3 {
+            let giant = Giant::new(&m, 0, &[1, 2]);
+            let (starts, span) = giant.best_cuts(trips);
+            assert!(starts.len() <= trips && starts[0] == 0, "{starts:?}");
+            assert!(span <= giant.trip(0, 1), "{trips}: {span}");
+            assert_eq!(span, giant.makespan(&starts));
+            let tours = split(&m, 0, &[1, 2], trips);
+            assert!(tours.len() <= trips);
+            assert_eq!(tours.concat().len(), 2);
         }
     }
 
