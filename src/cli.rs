@@ -167,6 +167,7 @@ pub fn solve_command(args: SolveArgs) -> Result<(), CliError> {
     reporter.finish();
     let problems = check(&problem, &solution);
     if !problems.is_empty() {
+        let problems: Vec<String> = problems.iter().map(ToString::to_string).collect();
         return Err(CliError::Check(problems.join("; ")));
     }
     if args.peak_memory {

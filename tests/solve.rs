@@ -484,6 +484,6 @@ fn exact_obstacle_lengths_never_exceed_the_grid_on_random_polygons() {
             &mut Silent,
             &StopSignal::new(),
         );
-        assert_eq!(check(&exact, &s), Vec::<String>::new());
+        assert_eq!(check(&exact, &s), Vec::new());
     }
 }

@@ -1,6 +1,8 @@
 //! An independent solution checker. It shares no code with the search: it recomputes every
 //! distance from the problem's own data, so a bug in the search's bookkeeping cannot hide here.
 
+use std::fmt;
+
 use crate::metric::Distance;
 use crate::model::problem::Problem;
 use crate::model::solution::Solution;
@@ -8,10 +10,144 @@ use crate::model::solution::Solution;
 /// Relative tolerance on reported costs; clients recompute them to this precision.
 const COST_TOLERANCE: f64 = 1e-9;
 
+/// A reported cost, named as the solution names it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Cost {
+    /// The cost of the route at this index of `routes`.
+    Route(usize),
+    Max,
+    Total,
+}
+
+impl fmt::Display for Cost {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Cost::Route(r) => write!(f, "route {r}: cost"),
+            Cost::Max => f.write_str("max_cost"),
+            Cost::Total => f.write_str("total_cost"),
+        }
+    }
+}
+
+/// One way a solution fails to be a valid plan with correctly reported costs. Routes are
+/// numbered by their index in `routes`, tasks and agents by their index in the problem.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Fault {
+    NoSuchAgent {
+        route: usize,
+        agent: usize,
+    },
+    AgentTwice {
+        route: usize,
+        agent: usize,
+    },
+    NoSuchTask {
+        route: usize,
+        task: usize,
+    },
+    /// A task served other than exactly once.
+    Served {
+        task: usize,
+        times: u32,
+    },
+    /// A reported cost that is infinite or NaN: no finite walk has it, so it is never right,
+    /// even when the recomputed length overflows too.
+    NonFinite {
+        cost: Cost,
+        value: f64,
+    },
+    /// A reported cost that differs from the recomputed one by more than the tolerance.
+    Mismatch {
+        cost: Cost,
+        reported: f64,
+        actual: f64,
+    },
+    /// Obstacle problems: an idle agent with waypoints.
+    IdlePath {
+        route: usize,
+    },
+    /// Obstacle problems: the waypoints do not start and end at the depot.
+    PathEnds {
+        route: usize,
+    },
+    /// Obstacle problems: the waypoints skip a stop or take it out of order.
+    MissedStop {
+        route: usize,
+        stop: [f64; 2],
+    },
+    /// Obstacle problems: a step of the waypoints passes through an obstacle's interior.
+    Crosses {
+        route: usize,
+        from: [f64; 2],
+        to: [f64; 2],
+        obstacle: usize,
+    },
+}
+
+impl fmt::Display for Fault {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Fault::NoSuchAgent { route, agent } => {
+                write!(f, "route {route}: agent {agent} does not exist")
+            }
+            Fault::AgentTwice { route, agent } => {
+                write!(f, "route {route}: agent {agent} has two routes")
+            }
+            Fault::NoSuchTask { route, task } => {
+                write!(f, "route {route}: task {task} does not exist")
+            }
+            Fault::Served { task, times } => write!(f, "task {task} is served {times} times"),
+            Fault::NonFinite { cost, value } => write!(f, "{cost} is {value}, not a finite number"),
+            Fault::Mismatch {
+                cost: Cost::Route(r),
+                reported,
+                actual,
+            } => write!(
+                f,
+                "route {r}: reported cost {reported} but the route is {actual} long"
+            ),
+            Fault::Mismatch {
+                cost: Cost::Max,
+                reported,
+                actual,
+            } => write!(
+                f,
+                "max_cost is {reported} but the longest route is {actual}"
+            ),
+            Fault::Mismatch {
+                cost: Cost::Total,
+                reported,
+                actual,
+            } => write!(
+                f,
+                "total_cost is {reported} but the routes add up to {actual}"
+            ),
+            Fault::IdlePath { route } => write!(f, "route {route}: an idle agent has a path"),
+            Fault::PathEnds { route } => write!(
+                f,
+                "route {route}: the path does not start and end at the depot"
+            ),
+            Fault::MissedStop { route, stop } => write!(
+                f,
+                "route {route}: the path misses the stop {stop:?} (or takes it out of order)"
+            ),
+            Fault::Crosses {
+                route,
+                from,
+                to,
+                obstacle,
+            } => write!(
+                f,
+                "route {route}: the step {from:?} → {to:?} crosses obstacle {obstacle}"
+            ),
+        }
+    }
+}
+
 /// Returns every way `solution` fails to be a valid plan for `problem` with correctly reported
 /// costs; an empty list means it is valid.
-pub fn check(problem: &Problem, solution: &Solution) -> Vec<String> {
-    let mut errors = Vec::new();
+pub fn check(problem: &Problem, solution: &Solution) -> Vec<Fault> {
+    let mut faults = Vec::new();
     let k = problem.agents().len();
     let n = problem.tasks().len();
     let mut served = vec![0u32; n];
@@ -20,16 +156,22 @@ pub fn check(problem: &Problem, solution: &Solution) -> Vec<String> {
     let mut total = 0.0;
     for (ri, route) in solution.routes.iter().enumerate() {
         if route.agent >= k {
-            errors.push(format!("route {ri}: agent {} does not exist", route.agent));
+            faults.push(Fault::NoSuchAgent {
+                route: ri,
+                agent: route.agent,
+            });
             continue;
         }
         if std::mem::replace(&mut agent_seen[route.agent], true) {
-            errors.push(format!("route {ri}: agent {} has two routes", route.agent));
+            faults.push(Fault::AgentTwice {
+                route: ri,
+                agent: route.agent,
+            });
         }
         let mut ok = true;
         for &t in &route.tasks {
             if t >= n {
-                errors.push(format!("route {ri}: task {t} does not exist"));
+                faults.push(Fault::NoSuchTask { route: ri, task: t });
                 ok = false;
             } else {
                 served[t] += 1;
@@ -42,40 +184,48 @@ pub fn check(problem: &Problem, solution: &Solution) -> Vec<String> {
             Distance::Obstacles(o) => {
                 let polygons: Vec<&[[f64; 2]]> =
                     o.polygons().iter().map(|p| &p.vertices[..]).collect();
-                let faults =
-                    path_faults(problem, &polygons, route.agent, &route.tasks, &route.path);
-                errors.extend(faults.into_iter().map(|f| format!("route {ri}: {f}")));
+                faults.extend(path_faults(
+                    problem,
+                    &polygons,
+                    ri,
+                    route.agent,
+                    &route.tasks,
+                    &route.path,
+                ));
                 route.path.windows(2).map(|w| segment(w[0], w[1])).sum()
             }
             _ => closed_walk_length(problem, route.agent, &route.tasks),
         };
-        if !close(cost, route.cost) {
-            errors.push(format!(
-                "route {ri}: reported cost {} but the route is {cost} long",
-                route.cost
-            ));
-        }
+        faults.extend(cost_fault(Cost::Route(ri), route.cost, cost));
         max = max.max(cost);
         total += cost;
     }
     for (t, &times) in served.iter().enumerate() {
         if times != 1 {
-            errors.push(format!("task {t} is served {times} times"));
+            faults.push(Fault::Served { task: t, times });
         }
     }
-    if !close(max, solution.max_cost) {
-        errors.push(format!(
-            "max_cost is {} but the longest route is {max}",
-            solution.max_cost
-        ));
+    faults.extend(cost_fault(Cost::Max, solution.max_cost, max));
+    faults.extend(cost_fault(Cost::Total, solution.total_cost, total));
+    faults
+}
+
+/// What is wrong with a reported cost against the recomputed one, if anything.
+fn cost_fault(cost: Cost, reported: f64, actual: f64) -> Option<Fault> {
+    if !reported.is_finite() {
+        Some(Fault::NonFinite {
+            cost,
+            value: reported,
+        })
+    } else if !close(reported, actual) {
+        Some(Fault::Mismatch {
+            cost,
+            reported,
+            actual,
+        })
+    } else {
+        None
     }
-    if !close(total, solution.total_cost) {
-        errors.push(format!(
-            "total_cost is {} but the routes add up to {total}",
-            solution.total_cost
-        ));
-    }
-    errors
 }
 
 /// The length of the walk from `agent`'s depot through `tasks` and back to the depot.
@@ -127,39 +277,40 @@ fn great_circle(a: [f64; 2], b: [f64; 2]) -> f64 {
 fn path_faults(
     problem: &Problem,
     polygons: &[&[[f64; 2]]],
+    route: usize,
     agent: usize,
     tasks: &[usize],
     path: &[[f64; 2]],
-) -> Vec<String> {
+) -> Vec<Fault> {
     if tasks.is_empty() {
         return match path.is_empty() {
             true => Vec::new(),
-            false => vec!["an idle agent has a path".into()],
+            false => vec![Fault::IdlePath { route }],
         };
     }
     let depot = problem.agents()[agent].depot;
     let mut faults = Vec::new();
     if path.first() != Some(&depot) || path.last() != Some(&depot) {
-        faults.push("the path does not start and end at the depot".into());
+        faults.push(Fault::PathEnds { route });
     }
     let mut stops = tasks.iter().map(|&t| problem.tasks()[t].location);
     let mut want = stops.next();
-    for &w in &path[1..] {
+    for &w in path.iter().skip(1) {
         if Some(w) == want {
             want = stops.next();
         }
     }
-    if let Some(missed) = want {
-        faults.push(format!(
-            "the path misses the stop {missed:?} (or takes it out of order)"
-        ));
+    if let Some(stop) = want {
+        faults.push(Fault::MissedStop { route, stop });
     }
     for w in path.windows(2) {
         if let Some(j) = polygons.iter().position(|poly| enters(poly, w[0], w[1])) {
-            faults.push(format!(
-                "the step {:?} → {:?} crosses obstacle {j}",
-                w[0], w[1]
-            ));
+            faults.push(Fault::Crosses {
+                route,
+                from: w[0],
+                to: w[1],
+                obstacle: j,
+            });
         }
     }
     faults
@@ -241,6 +392,115 @@ fn segment(a: [f64; 2], b: [f64; 2]) -> f64 {
     (a[0] - b[0]).hypot(a[1] - b[1])
 }
 
+/// Whether two lengths agree to the tolerance; never for a non-finite one, since the relative
+/// tolerance of an infinity is infinite and would accept anything.
 fn close(a: f64, b: f64) -> bool {
-    (a - b).abs() <= COST_TOLERANCE * a.abs().max(b.abs()).max(1e-300)
+    a.is_finite()
+        && b.is_finite()
+        && (a - b).abs() <= COST_TOLERANCE * a.abs().max(b.abs()).max(1e-300)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::problem::{Agent, Task};
+    use crate::{solve, Options, Silent, StopSignal};
+
+    /// One agent at the origin and tasks at the corners of a square of half-side `c`.
+    fn square(c: f64) -> Problem {
+        let tasks = [[c, c], [-c, c], [c, -c], [-c, -c]]
+            .into_iter()
+            .enumerate()
+            .map(|(i, location)| Task {
+                id: format!("t{i}"),
+                location,
+            })
+            .collect();
+        let agent = Agent {
+            id: "a".into(),
+            depot: [0.0, 0.0],
+        };
+        Problem::new(vec![agent], tasks, Distance::Euclidean).unwrap()
+    }
+
+    fn solved(problem: &Problem) -> Solution {
+        solve(
+            problem,
+            &Options::default(),
+            &mut Silent,
+            &StopSignal::new(),
+        )
+    }
+
+    #[test]
+    fn a_solution_with_correct_costs_passes() {
+        let p = square(1.0);
+        assert_eq!(check(&p, &solved(&p)), Vec::new());
+    }
+
+    #[test]
+    fn a_reported_infinite_or_nan_cost_is_a_fault() {
+        let p = square(1.0);
+        let good = solved(&p);
+        let mut bad = good.clone();
+        bad.routes[0].cost = f64::INFINITY;
+        bad.max_cost = f64::INFINITY;
+        bad.total_cost = f64::NAN;
+        let faults = check(&p, &bad);
+        assert!(faults.contains(&Fault::NonFinite {
+            cost: Cost::Route(0),
+            value: f64::INFINITY
+        }));
+        assert!(faults.contains(&Fault::NonFinite {
+            cost: Cost::Max,
+            value: f64::INFINITY
+        }));
+        assert!(faults
+            .iter()
+            .any(|f| matches!(f, Fault::NonFinite { cost: Cost::Total, value } if value.is_nan())));
+        assert_eq!(faults.len(), 3, "{faults:?}");
+        assert_eq!(
+            faults[1].to_string(),
+            "max_cost is inf, not a finite number"
+        );
+    }
+
+    /// Coordinates near 1e300 overflow the solver's squared distances, but not the checker's
+    /// `hypot`: an infinite reported cost against a finite length once passed, since the
+    /// relative tolerance of an infinity is infinite.
+    #[test]
+    fn a_huge_coordinate_plan_with_infinite_costs_fails() {
+        let p = square(1e300);
+        let s = solved(&p);
+        let faults = check(&p, &s);
+        assert!(
+            s.max_cost.is_finite()
+                || faults.iter().any(|f| matches!(
+                    f,
+                    Fault::NonFinite {
+                        cost: Cost::Max,
+                        ..
+                    }
+                )),
+            "{} passed: {faults:?}",
+            s.max_cost
+        );
+        let mut bad = s.clone();
+        bad.routes[0].cost = f64::INFINITY;
+        assert!(check(&p, &bad).iter().any(|f| matches!(
+            f,
+            Fault::NonFinite {
+                cost: Cost::Route(0),
+                ..
+            }
+        )));
+    }
+
+    #[test]
+    fn lengths_that_are_not_finite_are_never_close() {
+        assert!(close(1.0, 1.0 + 1e-12));
+        assert!(!close(f64::INFINITY, 1e301));
+        assert!(!close(f64::INFINITY, f64::INFINITY));
+        assert!(!close(f64::NAN, f64::NAN));
+    }
 }

@@ -34,7 +34,7 @@ mod progress;
 mod search;
 mod tour;
 
-pub use check::check;
+pub use check::{check, Cost, Fault};
 pub use metric::{Distance, Matrix, Metric};
 pub use model::problem::{Agent, FieldError, FieldPath, Problem, ProblemError, Task};
 pub use model::solution::{Route, Solution};

@@ -477,9 +477,10 @@ struct Work {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::check::{check, Cost, Fault};
     use crate::metric::Metric;
     use crate::model::problem::{Agent, Problem, Task};
-    use crate::{check::check, solve, Distance, Options, Silent, StopSignal};
+    use crate::{solve, Distance, Options, Silent, StopSignal};
     use std::sync::Arc;
 
     fn rect(x0: f64, y0: f64, x1: f64, y1: f64) -> Vec<[f64; 2]> {
@@ -788,7 +789,7 @@ mod tests {
             let o = Obstacles::new(polys.clone(), r).unwrap();
             let p = problem(&points[..3], &points[3..], o).unwrap();
             let s = solve(&p, &Options::default(), &mut Silent, &StopSignal::new());
-            assert_eq!(check(&p, &s), Vec::<String>::new());
+            assert_eq!(check(&p, &s), Vec::<Fault>::new());
             assert!(s
                 .routes
                 .iter()
@@ -828,7 +829,7 @@ mod tests {
         let p = problem(&[[0.0, 0.0]], &[[10.0, 0.0]], o).unwrap();
         let s = solve(&p, &Options::default(), &mut Silent, &StopSignal::new());
         assert_eq!(s.routes[0].cost, 24.0);
-        assert_eq!(check(&p, &s), Vec::<String>::new());
+        assert_eq!(check(&p, &s), Vec::<Fault>::new());
         let faults = |edit: &dyn Fn(&mut crate::model::solution::Route)| {
             let mut bad = s.clone();
             edit(&mut bad.routes[0]);
@@ -836,7 +837,9 @@ mod tests {
         };
         let through = faults(&|r| r.path = vec![[0.0, 0.0], [10.0, 0.0], [0.0, 0.0]]);
         assert!(
-            through.iter().any(|f| f.contains("crosses obstacle 0")),
+            through
+                .iter()
+                .any(|f| matches!(f, Fault::Crosses { obstacle: 0, .. })),
             "{through:?}"
         );
         let skipped = faults(&|r| {
@@ -844,13 +847,30 @@ mod tests {
             r.cost = 10.0;
         });
         assert!(
-            skipped.iter().any(|f| f.contains("misses the stop")),
+            skipped
+                .iter()
+                .any(|f| matches!(f, Fault::MissedStop { stop, .. } if *stop == [10.0, 0.0])),
             "{skipped:?}"
         );
         let misreported = faults(&|r| r.cost = 23.0);
         assert!(
-            misreported.iter().any(|f| f.contains("reported cost")),
+            misreported.iter().any(|f| matches!(
+                f,
+                Fault::Mismatch { cost: Cost::Route(0), reported, .. } if *reported == 23.0
+            )),
             "{misreported:?}"
+        );
+        // A route with stops but no waypoints at all is reported, not a panic.
+        let pathless = faults(&|r| {
+            r.path = Vec::new();
+            r.cost = 0.0;
+        });
+        assert!(
+            pathless.contains(&Fault::PathEnds { route: 0 })
+                && pathless
+                    .iter()
+                    .any(|f| matches!(f, Fault::MissedStop { .. })),
+            "{pathless:?}"
         );
     }
 
@@ -867,6 +887,6 @@ mod tests {
         let s = solve(&p, &Options::default(), &mut observer, &StopSignal::new());
         assert_eq!(s.stop_reason, crate::progress::StopReason::Cancelled);
         assert_eq!(phases, [crate::progress::Phase::Distances]);
-        assert_eq!(check(&p, &s), Vec::<String>::new());
+        assert_eq!(check(&p, &s), Vec::<Fault>::new());
     }
 }
