@@ -112,7 +112,7 @@ pub(crate) fn run(
             let mut plan = Plan::new(tours, costs, k + n);
             watch.milestone_plan(Phase::Construct, 0, &plan.loads, &plan.tours);
             let mut fast = Fast::new(m, &cands, k, k + n);
-            let (passes, mut stopped) = fast.run(&mut plan, &mut rng, &mut watch);
+            let (mut passes, mut stopped) = fast.run(&mut plan, &mut rng, &mut watch);
             if stopped.is_none() && (options.time_limit.is_some() || options.iterations.is_some()) {
                 let budget = improve::Budget {
                     stop: watch.stop_signal(),
@@ -122,9 +122,11 @@ pub(crate) fn run(
                     seed: options.seed,
                     lower_bound,
                 };
-                let (better, reason) = improve::improve(m, &cands, k, plan, &budget, &mut watch);
+                let (better, reason, epochs) =
+                    improve::improve(m, &cands, k, plan, passes, &budget, &mut watch);
                 plan = better;
                 stopped = reason;
+                passes = passes.saturating_add(epochs);
             }
             if !matches!(stopped, Some(StopReason::Cancelled)) {
                 let costs = optimize_all(m, &cands, &mut plan.tours, k + n, Depth::Deep);

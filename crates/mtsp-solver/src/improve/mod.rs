@@ -83,7 +83,9 @@ pub(super) struct Worker<'a, M: Metric> {
     best: (Vec<Vec<u32>>, Vec<f64>),
     best_objective: Objective,
     iterations: u64,
-    accepted: u64,
+    /// Iterations since the last reset that gave this worker a new best: the steps in the line
+    /// of descent of its best.
+    gains: u64,
 }
 
 impl<'a, M: Metric> Worker<'a, M> {
@@ -112,7 +114,7 @@ impl<'a, M: Metric> Worker<'a, M> {
             best: (plan.tours.clone(), plan.loads.costs().to_vec()),
             best_objective: plan.loads.objective(),
             iterations: 0,
-            accepted: 0,
+            gains: 0,
         };
         w.empty = empty_routes(&w.plan);
         w.retarget();
@@ -129,6 +131,7 @@ impl<'a, M: Metric> Worker<'a, M> {
             self.best = (tours.to_vec(), costs.to_vec());
             self.best_objective = objective;
         }
+        self.gains = 0;
         self.retarget();
     }
 
@@ -202,7 +205,6 @@ impl<'a, M: Metric> Worker<'a, M> {
         self.rng = rng;
         self.iterations += 1;
         if delta < threshold {
-            self.accepted += 1;
             for i in 0..self.saved.len() {
                 self.plan.reindex(self.saved[i].0);
             }
@@ -211,6 +213,7 @@ impl<'a, M: Metric> Worker<'a, M> {
             if objective.better_than(&self.best_objective) {
                 self.best = (self.plan.tours.clone(), self.plan.loads.costs().to_vec());
                 self.best_objective = objective;
+                self.gains += 1;
                 self.plan.loads.resum();
                 self.retarget();
             }
@@ -231,19 +234,26 @@ fn empty_routes(plan: &Plan) -> std::collections::BTreeSet<u32> {
         .collect()
 }
 
-/// Runs the improvement phase on `plan` and returns the best plan found, with why it stopped
-/// (`None` when it ran out of iterations).
+/// Runs the improvement phase on `plan`, after `passes` migration passes, and returns the best
+/// plan found, why the phase stopped (`None` when it could not run: fewer than two tasks) and
+/// the epochs it completed.
+///
+/// Progress counts passes on from `passes`, one per epoch. Moves are counted along the best
+/// plan's line of descent: between two syncs the best comes from one worker's chain of new
+/// bests (`gains`), which is committed to the count at each sync; the rest of the annealing
+/// walk never reaches the returned plan.
 pub fn improve<M: Metric>(
     m: &M,
     cands: &Candidates,
     agents: usize,
     plan: Plan,
+    passes: u32,
     budget: &Budget,
     watch: &mut RunControl,
-) -> (Plan, Option<StopReason>) {
+) -> (Plan, Option<StopReason>, u32) {
     let nodes = plan.route_of.len();
     if nodes - agents < 2 {
-        return (plan, None);
+        return (plan, None, 0);
     }
     let shared = giant::shared_depot(m, agents, nodes);
     let mut opt = TourOpt::new(nodes);
@@ -260,7 +270,9 @@ pub fn improve<M: Metric>(
         .collect();
     let mut best = (plan.tours.clone(), plan.loads.costs().to_vec());
     let mut best_objective = plan.loads.objective();
-    let moves_before = watch.moves;
+    let mut committed = watch.moves;
+    // The worker whose chain of new bests leads to `best` since the last sync, if any.
+    let mut best_from: Option<usize> = None;
     let mut epoch = 0u32;
     let mut last_better = 0u32;
     let mut last_polished = 0u32;
@@ -270,7 +282,7 @@ pub fn improve<M: Metric>(
         let epoch_len =
             per_worker_cap.map_or(EPOCH, |cap| EPOCH.min(cap.saturating_sub(done_iterations)));
         if epoch_len == 0 {
-            break None;
+            break Some(StopReason::Iterations);
         }
         let stop = budget.stop;
         let deadline = budget.deadline;
@@ -285,21 +297,23 @@ pub fn improve<M: Metric>(
             }
         });
         epoch += 1;
-        for w in &workers {
+        for (i, w) in workers.iter().enumerate() {
             if w.best_objective.better_than(&best_objective) {
                 best = w.best.clone();
                 best_objective = w.best_objective;
                 last_better = epoch;
+                best_from = Some(i);
             }
         }
         let best_loads = RouteCosts::new(best.1.clone());
-        watch.moves = moves_before + workers.iter().map(|w| w.accepted).sum::<u64>();
+        watch.moves = committed + best_from.map_or(0, |i| workers[i].gains);
+        let pass = passes.saturating_add(epoch);
         // A new best is a point of the curve; otherwise report at the usual pace only, since
         // epochs of a small problem take microseconds.
         let stop = if last_better == epoch {
-            watch.milestone_plan(Phase::Improve, epoch, &best_loads, &best.0)
+            watch.milestone_plan(Phase::Improve, pass, &best_loads, &best.0)
         } else {
-            watch.tick(Phase::Improve, epoch, &best_loads)
+            watch.tick(Phase::Improve, pass, &best_loads)
         };
         if let Some(reason) = stop {
             break Some(reason);
@@ -314,6 +328,8 @@ pub fn improve<M: Metric>(
             break Some(StopReason::Stalled);
         }
         if epoch % SYNC_EVERY == 0 {
+            committed = watch.moves;
+            best_from = None;
             if last_better > last_polished {
                 last_polished = epoch;
                 let mut tours = best.0.clone();
@@ -337,7 +353,8 @@ pub fn improve<M: Metric>(
             }
         }
     };
-    (Plan::new(best.0, best.1, nodes), reason)
+    watch.moves = committed + best_from.map_or(0, |i| workers[i].gains);
+    (Plan::new(best.0, best.1, nodes), reason, epoch)
 }
 
 /// How far through the phase a worker is, from 0 to 1, by time or by iterations.

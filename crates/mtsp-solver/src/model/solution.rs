@@ -24,7 +24,15 @@ pub struct Solution {
     pub max_cost: f64,
     /// The sum of the route costs, added in agent order.
     pub total_cost: f64,
+    /// Completed search passes: the migration passes (what `Options::max_passes` limits), plus,
+    /// when the improvement phase ran, its epochs (a fixed number of iterations in each worker,
+    /// between two looks at the other workers). The last progress report shows the same count.
     pub passes: u32,
+    /// Moves that changed the returned plan's line of descent: the task migrations the passes
+    /// kept, plus the improvement phase's ruin-and-recreate steps that gave a search thread a
+    /// new best which then became the plan. Annealing steps later undone or superseded, and
+    /// tour re-optimisations (2-opt, Or-opt, 3-opt, re-cuts), are not counted; 0 means the
+    /// first plan was returned as built, up to re-optimised tours.
     pub moves_accepted: u64,
     pub elapsed: Duration,
     pub stop_reason: StopReason,

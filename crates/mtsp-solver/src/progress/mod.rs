@@ -39,12 +39,13 @@ impl Phase {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Progress {
     pub phase: Phase,
-    /// Completed passes (in `Improve`, completed improvement rounds; in `Distances`, table rows
-    /// built, with both costs 0).
+    /// Completed passes: the migration passes, then, in `Improve`, those plus the improvement
+    /// epochs completed, so the count only grows and its last value is the solution's
+    /// `passes`. In `Distances`, table rows built, with both costs 0.
     pub pass: u32,
     pub max_cost: f64,
     pub total_cost: f64,
-    /// Moves accepted since the solve began.
+    /// Moves accepted into the plan reported so far, as `Solution::moves_accepted` counts them.
     pub moves_accepted: u64,
     pub elapsed: Duration,
 }
@@ -116,6 +117,8 @@ pub enum StopReason {
     LowerBound,
     TimeLimit,
     PassLimit,
+    /// The improvement phase ran the whole iteration budget (`Options::iterations`).
+    Iterations,
     /// A stop request, from the `StopSignal` or the observer.
     Cancelled,
 }
@@ -128,6 +131,7 @@ impl StopReason {
             StopReason::LowerBound => "lower_bound",
             StopReason::TimeLimit => "time_limit",
             StopReason::PassLimit => "pass_limit",
+            StopReason::Iterations => "iterations",
             StopReason::Cancelled => "cancelled",
         }
     }
