@@ -700,6 +700,9 @@ components:
         pass:
           type: integer
           minimum: 0
+          description: >-
+            Completed passes, counted as the solution's `passes`: the migration passes, then in
+            `improve` those plus the improvement epochs, so it never goes back.
         max_cost:
           type: number
         total_cost:
@@ -707,6 +710,7 @@ components:
         moves_accepted:
           type: integer
           minimum: 0
+          description: Moves accepted into the plan so far, counted as the solution's `moves_accepted`.
         elapsed_ms:
           type: integer
           minimum: 0
@@ -796,10 +800,13 @@ components:
       properties:
         max_cost:
           type: number
+          description: The longest route's cost (the makespan, minimised first).
         total_cost:
           type: number
+          description: The route costs added up (minimised second, among plans of equal max_cost).
         routes:
           type: array
+          description: One route per agent, in agent order; an idle agent's route is empty with cost 0.
           items:
             $ref: '#/components/schemas/Route'
         assignment:
@@ -810,21 +817,33 @@ components:
         passes:
           type: integer
           minimum: 0
+          description: >-
+            Completed search passes: the passes of single-task migrations (what
+            `options.max_passes` limits), plus, when the improvement phase ran (a time limit or
+            `options.iterations`), its epochs (256 iterations in each worker between two looks
+            at the others). The last progress report's `pass` is the same number.
         moves_accepted:
           type: integer
           minimum: 0
+          description: >-
+            Moves that reached the returned plan: the task migrations the passes kept, plus the
+            improvement phase's ruin-and-recreate steps that gave a new best on the way to this
+            plan. Annealing steps later undone or superseded and tour re-optimisation (2-opt,
+            Or-opt, 3-opt) are not counted, so 0 means the first plan was kept.
         elapsed_ms:
           type: integer
           minimum: 0
+          description: Wall-clock time of the solve.
         stop_reason:
           type: string
-          enum: [converged, stalled, lower_bound, time_limit, pass_limit, cancelled]
+          enum: [converged, stalled, lower_bound, time_limit, pass_limit, iterations, cancelled]
           description: >-
-            Why the solve ended. `converged`: a full pass moved nothing (no time budget was
-            given). `stalled`: the improvement phase found nothing better for a long while.
-            `lower_bound`: max_cost equals `lower_bound`, so it is optimal, and total_cost then
-            stopped falling. `time_limit`, `pass_limit`: the budget ran out. `cancelled`: a stop
-            request; the solution is the best found so far.
+            Why the solve ended. `converged`: a full pass moved nothing (no time budget or
+            iteration budget was given). `stalled`: the improvement phase found nothing better
+            for a long while. `lower_bound`: max_cost equals `lower_bound`, so it is optimal, and
+            total_cost then stopped falling. `time_limit`, `pass_limit`: that budget ran out.
+            `iterations`: the improvement phase ran all of `options.iterations`. `cancelled`: a
+            stop request; the solution is the best found so far.
         lower_bound:
           type: number
           description: >-
