@@ -34,9 +34,14 @@ impl Candidates {
     }
 
     /// Builds the lists from plane coordinates. `points` are all nodes, depots first.
-    pub fn planar(points: &[[f64; 2]], agents: usize, m: usize, k: usize) -> Candidates {
+    pub fn planar(
+        points: &[[f64; 2]],
+        agents: usize,
+        depots_per_task: usize,
+        tasks_per_task: usize,
+    ) -> Candidates {
         let spatial: Vec<[f64; 3]> = points.iter().map(|p| [p[0], p[1], 0.0]).collect();
-        Candidates::spatial(&spatial, agents, m, k)
+        Candidates::spatial(&spatial, agents, depots_per_task, tasks_per_task)
     }
 
     /// Builds the lists from points in space whose straight-line order is the metric's order:

@@ -113,8 +113,8 @@ impl<M: Metric> Fast<'_, M> {
         let p = plan.pos[t] as usize;
         let current = plan.loads.objective();
         let mut best: Option<(Objective, usize, Exchange, f64, f64)> = None;
-        let mut pre_r = std::mem::take(&mut self.pre_a);
-        let mut pre_g = std::mem::take(&mut self.pre_b);
+        let mut pre_r = std::mem::take(&mut self.prefix_own);
+        let mut pre_g = std::mem::take(&mut self.prefix_partner);
         prefixes(m, r, &plan.tours[r], &mut pre_r);
         let mut tried = 0;
         for &u in self.cands.tasks(t) {
@@ -162,8 +162,8 @@ impl<M: Metric> Fast<'_, M> {
                 consider(cr, cg, Exchange::Tails { a, b });
             }
         }
-        self.pre_a = pre_r;
-        self.pre_b = pre_g;
+        self.prefix_own = pre_r;
+        self.prefix_partner = pre_g;
         let Some((_, g, ex, ..)) = best else {
             return false;
         };

@@ -40,8 +40,10 @@ pub struct Fast<'a, M: Metric> {
     pub(super) trial_from: Vec<u32>,
     pub(super) trial_to: Vec<u32>,
     targets: Vec<u32>,
-    pub(super) pre_a: Vec<f64>,
-    pub(super) pre_b: Vec<f64>,
+    /// Scratch for `exchange`: the path-length prefixes of the route of the task being moved
+    /// and of the partner route, kept between calls to save allocations.
+    pub(super) prefix_own: Vec<f64>,
+    pub(super) prefix_partner: Vec<f64>,
 }
 
 impl<'a, M: Metric> Fast<'a, M> {
@@ -54,8 +56,8 @@ impl<'a, M: Metric> Fast<'a, M> {
             trial_from: Vec::new(),
             trial_to: Vec::new(),
             targets: Vec::new(),
-            pre_a: Vec::new(),
-            pre_b: Vec::new(),
+            prefix_own: Vec::new(),
+            prefix_partner: Vec::new(),
         }
     }
 

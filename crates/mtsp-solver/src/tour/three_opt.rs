@@ -19,6 +19,8 @@ use crate::tour::{noise, tour_cost};
 pub struct ThreeOpt {
     /// The route with the depot at both ends.
     ext: Vec<u32>,
+    /// The route as it was before a move: `apply` swaps it with `ext`, then rebuilds `ext` from
+    /// its pieces. Kept to save an allocation per move; not a successor array.
     next: Vec<u32>,
     /// Each task's index in `ext`.
     pos: Vec<u32>,
