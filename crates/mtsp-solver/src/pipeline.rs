@@ -61,6 +61,8 @@ pub(crate) fn run(
         }
     };
     let planar = matches!(space, Space::Plane);
+    // Whether the metric is computed from the nodes' coordinates (not a caller's table).
+    let coordinates = !matches!(space, Space::Abstract);
     let partition =
         || partition::nearest_depot_partition(m, planar.then_some(&points[..]), k, n, &cands);
     let lower_bound = (!matches!(space, Space::Abstract)).then(|| {
@@ -95,7 +97,8 @@ pub(crate) fn run(
         Algorithm::Fast => {
             // One shared depot makes the partition useless (every task is nearest to every
             // depot, so the first agent gets them all); a split giant tour is the start then.
-            let (tours, costs) = if giant::shared_depot(m, k, k + n) {
+            let shared = giant::shared_depot(m, coordinates.then_some(&points[..]), k, k + n);
+            let (tours, costs) = if shared {
                 giant::build(
                     m,
                     &cands,
@@ -121,6 +124,7 @@ pub(crate) fn run(
                     threads: options.threads.unwrap_or_else(rayon::current_num_threads),
                     seed: options.seed,
                     lower_bound,
+                    shared_depot: shared,
                 };
                 let (better, reason, epochs) =
                     improve::improve(m, &cands, k, plan, passes, &budget, &mut watch);

@@ -18,14 +18,25 @@ use crate::tour::tour_cost;
 
 /// Whether every agent starts from the same place, which is when a split is a plan.
 ///
-/// The same place means the same distances: every agent's row and column equal depot 0's, so
-/// a trip priced from depot 0 costs the same for whichever agent drives it. A zero distance to
-/// depot 0 is not enough in a caller's matrix, where the triangle inequality need not hold
-/// (two depots 0 apart may still see the tasks differently). In the plane and on the sphere
-/// agents at one point have equal distances exactly, so those still take the giant path.
-pub fn shared_depot(m: &impl Metric, agents: usize, nodes: usize) -> bool {
-    (1..agents)
-        .all(|a| (0..nodes).all(|x| m.dist(a, x) == m.dist(0, x) && m.dist(x, a) == m.dist(x, 0)))
+/// The same place means the same distances: a trip priced from depot 0 must cost the same for
+/// whichever agent drives it. Where the metric is computed from the coordinates (`points`:
+/// the plane, the sphere, paths among obstacles), depots at one point have that exactly, and
+/// comparing points keeps this O(k) on problems with many agents. A caller's matrix (`points`
+/// `None`) must show it: every agent's row and column equal depot 0's. A zero distance to
+/// depot 0 is not enough there, since the triangle inequality need not hold (two depots 0
+/// apart may still see the tasks differently).
+pub fn shared_depot(
+    m: &impl Metric,
+    points: Option<&[[f64; 2]]>,
+    agents: usize,
+    nodes: usize,
+) -> bool {
+    match points {
+        Some(points) => points[1..agents].iter().all(|p| *p == points[0]),
+        None => (1..agents).all(|a| {
+            (0..nodes).all(|x| m.dist(a, x) == m.dist(0, x) && m.dist(x, a) == m.dist(x, 0))
+        }),
+    }
 }
 
 /// The tours laid end to end: from each route's end, the nearest unused route start, in either
@@ -211,8 +222,11 @@ mod tests {
     #[test]
     fn separate_depots_are_not_shared() {
         let m = Euclid::new(vec![[0.0, 0.0], [0.0, 0.0], [1.0, 0.0], [5.0, 5.0]]);
-        assert!(shared_depot(&m, 2, 4));
-        assert!(!shared_depot(&m, 3, 4));
+        let points = [[0.0, 0.0], [0.0, 0.0], [1.0, 0.0], [5.0, 5.0]];
+        for p in [Some(&points[..]), None] {
+            assert!(shared_depot(&m, p, 2, 4));
+            assert!(!shared_depot(&m, p, 3, 4));
+        }
     }
 
     #[test]
@@ -224,11 +238,11 @@ mod tests {
             vec![1.0, 9.0, 0.0],
         ];
         let m = UserMatrix::new(Arc::new(Matrix::from_rows(rows.clone()).unwrap()));
-        assert!(!shared_depot(&m, 2, 3));
+        assert!(!shared_depot(&m, None, 2, 3));
         let mut same = rows;
         same[1] = same[0].clone();
         same[2][1] = same[2][0];
         let m = UserMatrix::new(Arc::new(Matrix::from_rows(same).unwrap()));
-        assert!(shared_depot(&m, 2, 3));
+        assert!(shared_depot(&m, None, 2, 3));
     }
 }

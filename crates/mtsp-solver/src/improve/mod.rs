@@ -60,6 +60,9 @@ pub struct Budget<'a> {
     pub seed: u64,
     /// A proved bound on the makespan, if the metric gives one.
     pub lower_bound: Option<f64>,
+    /// Whether every agent is at one depot (`giant::shared_depot`), so re-cutting the chained
+    /// routes is a move.
+    pub shared_depot: bool,
 }
 
 /// One search thread's state: its current plan, its best, and scratch space.
@@ -255,7 +258,7 @@ pub fn improve<M: Metric>(
     if nodes - agents < 2 {
         return (plan, None, 0);
     }
-    let shared = giant::shared_depot(m, agents, nodes);
+    let shared = budget.shared_depot;
     let mut opt = TourOpt::new(nodes);
     let start = Instant::now();
     let span = budget.deadline.map(|d| d.saturating_duration_since(start));
