@@ -61,6 +61,8 @@ pub(crate) fn run(
         }
     };
     let planar = matches!(space, Space::Plane);
+    // Whether the metric is computed from the nodes' coordinates (not a caller's table).
+    let coordinates = !matches!(space, Space::Abstract);
     let partition =
         || partition::nearest_depot_partition(m, planar.then_some(&points[..]), k, n, &cands);
     let lower_bound = (!matches!(space, Space::Abstract)).then(|| {
@@ -95,7 +97,8 @@ pub(crate) fn run(
         Algorithm::Fast => {
             // One shared depot makes the partition useless (every task is nearest to every
             // depot, so the first agent gets them all); a split giant tour is the start then.
-            let (tours, costs) = if giant::shared_depot(m, k) {
+            let shared = giant::shared_depot(m, coordinates.then_some(&points[..]), k, k + n);
+            let (tours, costs) = if shared {
                 giant::build(
                     m,
                     &cands,
@@ -112,7 +115,7 @@ pub(crate) fn run(
             let mut plan = Plan::new(tours, costs, k + n);
             watch.milestone_plan(Phase::Construct, 0, &plan.loads, &plan.tours);
             let mut fast = Fast::new(m, &cands, k, k + n);
-            let (passes, mut stopped) = fast.run(&mut plan, &mut rng, &mut watch);
+            let (mut passes, mut stopped) = fast.run(&mut plan, &mut rng, &mut watch);
             if stopped.is_none() && (options.time_limit.is_some() || options.iterations.is_some()) {
                 let budget = improve::Budget {
                     stop: watch.stop_signal(),
@@ -121,10 +124,13 @@ pub(crate) fn run(
                     threads: options.threads.unwrap_or_else(rayon::current_num_threads),
                     seed: options.seed,
                     lower_bound,
+                    shared_depot: shared,
                 };
-                let (better, reason) = improve::improve(m, &cands, k, plan, &budget, &mut watch);
+                let (better, reason, epochs) =
+                    improve::improve(m, &cands, k, plan, passes, &budget, &mut watch);
                 plan = better;
                 stopped = reason;
+                passes = passes.saturating_add(epochs);
             }
             if !matches!(stopped, Some(StopReason::Cancelled)) {
                 let costs = optimize_all(m, &cands, &mut plan.tours, k + n, Depth::Deep);

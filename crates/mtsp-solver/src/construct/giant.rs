@@ -17,8 +17,26 @@ use crate::tour::three_opt::ThreeOpt;
 use crate::tour::tour_cost;
 
 /// Whether every agent starts from the same place, which is when a split is a plan.
-pub fn shared_depot(m: &impl Metric, agents: usize) -> bool {
-    (1..agents).all(|a| m.dist(0, a) == 0.0 && m.dist(a, 0) == 0.0)
+///
+/// The same place means the same distances: a trip priced from depot 0 must cost the same for
+/// whichever agent drives it. Where the metric is computed from the coordinates (`points`:
+/// the plane, the sphere, paths among obstacles), depots at one point have that exactly, and
+/// comparing points keeps this O(k) on problems with many agents. A caller's matrix (`points`
+/// `None`) must show it: every agent's row and column equal depot 0's. A zero distance to
+/// depot 0 is not enough there, since the triangle inequality need not hold (two depots 0
+/// apart may still see the tasks differently).
+pub fn shared_depot(
+    m: &impl Metric,
+    points: Option<&[[f64; 2]]>,
+    agents: usize,
+    nodes: usize,
+) -> bool {
+    match points {
+        Some(points) => points[1..agents].iter().all(|p| *p == points[0]),
+        None => (1..agents).all(|a| {
+            (0..nodes).all(|x| m.dist(a, x) == m.dist(0, x) && m.dist(x, a) == m.dist(x, 0))
+        }),
+    }
 }
 
 /// The tours laid end to end: from each route's end, the nearest unused route start, in either
@@ -167,8 +185,10 @@ fn cut(
 
 #[cfg(test)]
 mod tests {
+    use std::sync::Arc;
+
     use super::*;
-    use crate::metric::Euclid;
+    use crate::metric::{Euclid, Matrix, UserMatrix};
 
     #[test]
     fn resplit_balances_a_lopsided_plan() {
@@ -202,7 +222,27 @@ mod tests {
     #[test]
     fn separate_depots_are_not_shared() {
         let m = Euclid::new(vec![[0.0, 0.0], [0.0, 0.0], [1.0, 0.0], [5.0, 5.0]]);
-        assert!(shared_depot(&m, 2));
-        assert!(!shared_depot(&m, 3));
+        let points = [[0.0, 0.0], [0.0, 0.0], [1.0, 0.0], [5.0, 5.0]];
+        for p in [Some(&points[..]), None] {
+            assert!(shared_depot(&m, p, 2, 4));
+            assert!(!shared_depot(&m, p, 3, 4));
+        }
+    }
+
+    #[test]
+    fn depots_zero_apart_that_see_the_tasks_differently_are_not_shared() {
+        // Two agents 0 apart in a caller's matrix; the second is far from the one task.
+        let rows = vec![
+            vec![0.0, 0.0, 1.0],
+            vec![0.0, 0.0, 9.0],
+            vec![1.0, 9.0, 0.0],
+        ];
+        let m = UserMatrix::new(Arc::new(Matrix::from_rows(rows.clone()).unwrap()));
+        assert!(!shared_depot(&m, None, 2, 3));
+        let mut same = rows;
+        same[1] = same[0].clone();
+        same[2][1] = same[2][0];
+        let m = UserMatrix::new(Arc::new(Matrix::from_rows(same).unwrap()));
+        assert!(shared_depot(&m, None, 2, 3));
     }
 }

@@ -6,6 +6,13 @@
 //! inequality), so bisection on T finds the least feasible makespan. This rebalances a whole plan
 //! at once — the move that shifting one task at a time cannot make when routes serve far-apart
 //! clusters.
+//!
+//! Nothing here relies on the triangle inequality for validity, only for optimality: a caller's
+//! road matrix, or great-circle distances rounded near antipodes, may break it, and then a trip
+//! can be shorter than its own prefix, so filling trips greedily up to the whole tour's length
+//! may need more trips than there are. Every cut `cuts` returns still has each trip within its
+//! bound, so bisection stays a sound search; the whole order as one trip is the fallback that
+//! always fits, and the answer is never longer than it.
 
 use crate::metric::Metric;
 
@@ -69,14 +76,15 @@ impl<'a, M: Metric> Giant<'a, M> {
         Some(starts)
     }
 
-    /// The cut with the least makespan, and that makespan as the cut's trips price it.
+    /// The cut with the least makespan (exactly so in a metric), and that makespan as the cut's
+    /// trips price it.
     fn best_cuts(&self, trips: usize) -> (Vec<usize>, f64) {
         let n = self.order.len();
+        let whole = self.trip(0, n - 1);
         let mut lo = (0..n).map(|i| self.trip(i, i)).fold(0.0, f64::max);
-        let mut hi = self.trip(0, n - 1);
-        let mut best = self
-            .cuts(hi, trips)
-            .expect("one trip always fits its own length");
+        let mut hi = whole;
+        // In a metric this cut exists; otherwise the whole order as one trip is the cut at `hi`.
+        let mut best = self.cuts(hi, trips).unwrap_or_else(|| vec![0]);
         if let Some(c) = self.cuts(lo, trips) {
             best = c;
             hi = lo;
@@ -95,6 +103,11 @@ impl<'a, M: Metric> Giant<'a, M> {
             }
         }
         let span = self.makespan(&best);
+        // Only without the triangle inequality can a bounded cut (found at a bound `lo` above
+        // `whole`) be longer than the single trip.
+        if whole < span {
+            return (vec![0], whole);
+        }
         (best, span)
     }
 
@@ -138,8 +151,10 @@ pub fn split(m: &impl Metric, depot: usize, order: &[u32], trips: usize) -> Vec<
 
 #[cfg(test)]
 mod tests {
+    use std::sync::Arc;
+
     use super::*;
-    use crate::metric::Euclid;
+    use crate::metric::{Euclid, Matrix, UserMatrix};
     use crate::tour::tour_cost;
 
     /// Every way to cut `order` (not rotated) into at most `trips` pieces, by brute force.
@@ -197,6 +212,28 @@ mod tests {
             let mut seen: Vec<u32> = tours.concat();
             seen.sort_unstable();
             assert_eq!(seen, order);
+        }
+    }
+
+    #[test]
+    fn a_non_metric_order_is_cut_validly_and_never_above_one_trip() {
+        // From task 1 the way home is long, so the tour's prefix 0 → 1 → 0 outruns the whole
+        // tour 0 → 1 → 2 → 0.
+        let rows = vec![
+            vec![0.0, 1.0, 50.0],
+            vec![100.0, 0.0, 1.0],
+            vec![1.0, 50.0, 0.0],
+        ];
+        let m = UserMatrix::new(Arc::new(Matrix::from_rows(rows).unwrap()));
+        for trips in 1..=3 {
+            let giant = Giant::new(&m, 0, &[1, 2]);
+            let (starts, span) = giant.best_cuts(trips);
+            assert!(starts.len() <= trips && starts[0] == 0, "{starts:?}");
+            assert!(span <= giant.trip(0, 1), "{trips}: {span}");
+            assert_eq!(span, giant.makespan(&starts));
+            let tours = split(&m, 0, &[1, 2], trips);
+            assert!(tours.len() <= trips);
+            assert_eq!(tours.concat().len(), 2);
         }
     }
 
