@@ -22,8 +22,8 @@ pub struct BenchArgs {
     /// Time limits in seconds for the instance suites (and `improve`), comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "1,10")]
     pub time_limit: Vec<f64>,
-    /// Where the public instances live.
-    #[arg(long, default_value = "../shared/instances")]
+    /// The benchmark instances: the repository ships them in `instances/` (run from its root).
+    #[arg(long, default_value = "instances")]
     pub instances: PathBuf,
     /// Instance suites: skip rows with more tasks than this.
     #[arg(long)]
@@ -159,13 +159,13 @@ fn improve_suite(args: &BenchArgs, dir: &Path) -> Result<(), String> {
 
 fn instance_suite(args: &BenchArgs, set: &str) -> Result<(), String> {
     let csv = args.instances.join("bks_minmax.csv");
-    let text = match std::fs::read_to_string(&csv) {
-        Ok(t) => t,
-        Err(e) => {
-            eprintln!("skipping: cannot read {} ({e})", csv.display());
-            return Ok(());
-        }
-    };
+    // A missing table is an error, not an empty one: an empty table reads as a run that worked.
+    let text = std::fs::read_to_string(&csv).map_err(|e| {
+        format!(
+            "cannot read {} ({e}): run from the repository's root or pass --instances DIR",
+            csv.display()
+        )
+    })?;
     let limits: Vec<String> = args.time_limit.iter().map(|t| format!("{t} s")).collect();
     print!("| instance | m | best known |");
     for l in &limits {
@@ -365,4 +365,36 @@ fn median(values: impl Iterator<Item = f64>) -> f64 {
         return f64::NAN;
     }
     v[v.len() / 2]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        bench: BenchArgs,
+    }
+
+    #[test]
+    fn the_default_instances_are_the_ones_the_repository_ships() {
+        // Inside the checkout, not beside it: a clone has nothing beside it.
+        let args = Cli::parse_from(["mtsp", "mtsplib"]).bench;
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .canonicalize()
+            .unwrap();
+        let dir = root.join(&args.instances).canonicalize().unwrap();
+        assert!(dir.starts_with(&root), "{}", dir.display());
+        assert!(dir.join("bks_minmax.csv").is_file(), "{}", dir.display());
+    }
+
+    #[test]
+    fn a_missing_table_is_an_error_not_an_empty_table() {
+        let mut args = Cli::parse_from(["mtsp", "set1"]).bench;
+        args.instances = std::env::temp_dir().join("mtsp-bench-no-such-folder");
+        let err = bench_command(args).unwrap_err();
+        assert!(err.contains("bks_minmax.csv"), "{err}");
+    }
 }

@@ -180,7 +180,7 @@ fn fewer_tasks_than_agents_leaves_the_rest_idle() {
 fn a_makespan_at_the_lower_bound_ends_the_improvement_phase_early() {
     // mTSPLib eil51 with 7 salesmen: its optimum is the lower bound, which the search reaches
     // within a second or two; a 60 s budget must not be spent once the total stops falling.
-    let Some(dir) = instances() else { return };
+    let dir = instances();
     let problem = tsplib::read(&dir.join("tsplib/eil51.tsp"))
         .expect("eil51 reads")
         .to_problem(7)
@@ -345,20 +345,15 @@ fn every_plan_offered_is_a_valid_partition_and_the_last_is_the_solution() {
     }
 }
 
-/// The shared instances, when this checkout sits beside them.
-fn instances() -> Option<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/instances");
-    if dir.is_dir() {
-        Some(dir)
-    } else {
-        eprintln!("skipping: {} is absent", dir.display());
-        None
-    }
+/// The benchmark instances the repository ships (instances/README.md): always there, so the
+/// tests that read them always run.
+fn instances() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("instances")
 }
 
 #[test]
-fn the_readers_parse_every_shared_instance() {
-    let Some(dir) = instances() else { return };
+fn the_readers_parse_every_shipped_instance() {
+    let dir = instances();
     let mut read = 0;
     for entry in std::fs::read_dir(dir.join("tsplib")).unwrap() {
         let path = entry.unwrap().path();
@@ -384,8 +379,56 @@ fn the_readers_parse_every_shared_instance() {
 }
 
 #[test]
+fn every_row_of_the_best_known_table_names_a_shipped_file_that_reads() {
+    // `mtsp bench mtsplib|set1|set2` runs these rows; a missing or unreadable file would stop a
+    // table halfway.
+    let dir = instances();
+    let csv = std::fs::read_to_string(dir.join("bks_minmax.csv")).unwrap();
+    let mut rows = 0;
+    for line in csv.lines().skip(1) {
+        let fields: Vec<&str> = line.splitn(6, ',').collect();
+        let path = dir.join(fields[2]);
+        let salesmen: usize = fields[3].parse().unwrap();
+        let inst = match path.extension().and_then(|e| e.to_str()) {
+            Some("tsp") => tsplib::read(&path),
+            _ => hehao::read(&path),
+        }
+        .unwrap_or_else(|e| panic!("{line}: {e}"));
+        assert!(inst.salesmen.is_none_or(|m| m == salesmen), "{line}");
+        assert!(fields[4].parse::<f64>().unwrap() > 0.0, "{line}");
+        rows += 1;
+    }
+    assert!(rows > 80, "{rows} rows");
+}
+
+#[test]
+fn the_documented_commands_use_files_the_repository_ships() {
+    // README and BENCHMARKS used to point at a folder beside the checkout, which a clone lacks.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut named = 0;
+    for doc in ["README.md", "BENCHMARKS.md", "instances/README.md"] {
+        let text = std::fs::read_to_string(root.join(doc)).unwrap();
+        assert!(
+            !text.contains("shared/instances"),
+            "{doc} points outside the repository"
+        );
+        for path in text.split(|c: char| c.is_whitespace() || "`()[],".contains(c)) {
+            let data = [".tsp", ".txt", ".csv"].iter().any(|e| path.ends_with(e));
+            if path.starts_with("instances/") && data {
+                assert!(
+                    root.join(path).is_file(),
+                    "{doc}: {path} is not in the repository"
+                );
+                named += 1;
+            }
+        }
+    }
+    assert!(named >= 2, "{named} instance paths in the docs");
+}
+
+#[test]
 fn a_mils_certificate_recomputes_to_the_value_it_prints() {
-    let Some(dir) = instances() else { return };
+    let dir = instances();
     for name in ["mtsp100_3_0", "kroa200_5_18", "lin318_10_1"] {
         let cert =
             hehao::read_certificate(&dir.join(format!("mils_hehao/certificates/{name}.txt")))

@@ -29,6 +29,11 @@ pub struct Instance {
     pub salesmen: Option<usize>,
 }
 
+/// The most salesmen a file's header or `--agents` may ask for: the service's default agent cap,
+/// so that the CLI accepts what a default server accepts. A header's count is the file's word,
+/// not a size it has paid for: without a cap `mtsp solve` would try to allocate that many agents.
+pub const MAX_SALESMEN: usize = crate::config::DEFAULT_MAX_AGENTS;
+
 #[derive(Debug, thiserror::Error)]
 pub enum ReadError {
     #[error("{path}: {source}")]
@@ -50,6 +55,12 @@ impl Instance {
             return Err(ReadError::Parse {
                 line: 0,
                 message: "an instance needs a depot and at least one task".into(),
+            });
+        }
+        if !(1..=MAX_SALESMEN).contains(&salesmen) {
+            return Err(ReadError::Parse {
+                line: 0,
+                message: format!("{salesmen} salesmen: from 1 to {MAX_SALESMEN} are accepted"),
             });
         }
         let depot = self.points[0];
@@ -148,5 +159,21 @@ mod tests {
         assert_eq!(p.agents().len(), 2);
         assert!(p.agents().iter().all(|a| a.depot == [0.0, 0.0]));
         assert_eq!(p.tasks()[0].id, "2");
+    }
+
+    #[test]
+    fn an_absurd_salesmen_count_is_refused_before_anything_is_allocated() {
+        // A He & Hao header's M is the CLI's default agent count: `mtsp solve` on this file
+        // used to abort on a capacity overflow (or run out of memory for smaller huge counts).
+        let inst = hehao::parse("big EUC_2D 2 18446744073709551615\n1 0 0\n2 3 4\n").unwrap();
+        let err = inst.to_problem(inst.salesmen.unwrap()).unwrap_err();
+        assert!(err.to_string().contains("salesmen"), "{err}");
+        for salesmen in [0, MAX_SALESMEN + 1] {
+            assert!(inst.to_problem(salesmen).is_err(), "{salesmen}");
+        }
+        assert_eq!(
+            inst.to_problem(MAX_SALESMEN).unwrap().agents().len(),
+            MAX_SALESMEN
+        );
     }
 }
