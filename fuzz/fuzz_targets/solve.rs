@@ -1,0 +1,48 @@
+//! Decode and solve small problems: whatever the JSON asks for (algorithm, seed, neighbours,
+//! distances, budgets), the solve returns a plan that the independent checker accepts.
+#![no_main]
+
+use std::time::Duration;
+
+use libfuzzer_sys::fuzz_target;
+use mtsp::wire::ProblemDto;
+use mtsp_solver::{check, solve, Silent, StopSignal};
+
+/// Small enough for hundreds of solves a second, large enough for every phase to run.
+const MAX_AGENTS: usize = 6;
+const MAX_TASKS: usize = 40;
+/// Obstacle geometry grows fast with the vertex count; a few polygons find its edge cases.
+const MAX_POLYGON_VERTICES: usize = 40;
+
+fuzz_target!(|data: &[u8]| {
+    let Ok(dto) = ProblemDto::from_json(data) else {
+        return;
+    };
+    let vertices = match &dto.distance {
+        Some(mtsp::wire::DistanceDto::Obstacles { polygons, .. }) => {
+            polygons.iter().map(Vec::len).sum()
+        }
+        _ => 0,
+    };
+    if dto.agents.len() > MAX_AGENTS
+        || dto.tasks.len() > MAX_TASKS
+        || vertices > MAX_POLYGON_VERTICES
+    {
+        return;
+    }
+    let Ok((problem, mut options)) = dto.into_problem() else {
+        return;
+    };
+    // Budgets as asked, but capped: a fuzz run must take milliseconds. One thread keeps a run
+    // reproducible from its input (a time limit aside).
+    options.time_limit = options.time_limit.map(|t| t.min(Duration::from_millis(20)));
+    options.iterations = options.iterations.map(|i| i.min(300));
+    options.max_passes = Some(options.max_passes.unwrap_or(50).min(50));
+    options.threads = Some(1);
+    let solution = solve(&problem, &options, &mut Silent, &StopSignal::new());
+    let errors = check(&problem, &solution);
+    assert!(
+        errors.is_empty(),
+        "the checker refused the plan: {errors:?}"
+    );
+});
