@@ -18,30 +18,41 @@ fn rust_files(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
     }
 }
 
-/// The solver's purity is Cargo's to enforce: its manifest names no service crate, so no file in
-/// it can use one. This keeps the manifest honest.
+/// The solver's purity is Cargo's to enforce: nothing in its dependency graph, direct or
+/// transitive, is a service crate (kiddo's default `tracing` feature once slipped one in), so
+/// no file in it can use one. This asks Cargo for that graph.
 #[test]
 fn the_solver_crate_depends_on_no_service_crate() {
-    let manifest = Path::new(env!("CARGO_MANIFEST_DIR")).join("crates/mtsp-solver/Cargo.toml");
-    let text = std::fs::read_to_string(manifest).unwrap();
-    let mut section = "";
-    let mut deps = Vec::new();
-    for line in text.lines().map(str::trim) {
-        if line.starts_with('[') {
-            section = line;
-        } else if section.ends_with("dependencies]") && !line.is_empty() && !line.starts_with('#') {
-            deps.push(line.split(['=', ' ', '.']).next().unwrap().to_string());
-        }
-    }
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let out = std::process::Command::new(cargo)
+        .args([
+            "tree",
+            "-p",
+            "mtsp-solver",
+            "-e",
+            "normal",
+            "--prefix",
+            "none",
+            "--offline",
+        ])
+        .arg("--manifest-path")
+        .arg(root.join("Cargo.toml"))
+        .output()
+        .expect("cargo tree runs");
     assert!(
-        deps.iter().any(|d| d == "rayon"),
-        "read the dependencies: {deps:?}"
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
     );
-    let found: Vec<&String> = deps
+    let text = String::from_utf8(out.stdout).unwrap();
+    let crates: Vec<&str> = text.lines().filter_map(|l| l.split(' ').next()).collect();
+    assert!(crates.contains(&"rayon"), "read the graph: {crates:?}");
+    let found: Vec<&&str> = crates
         .iter()
-        .filter(|d| {
+        .filter(|c| {
             FORBIDDEN.iter().any(|f| {
-                d == f || d.starts_with(&format!("{f}-")) || d.starts_with(&format!("{f}_"))
+                *c == f || c.starts_with(&format!("{f}-")) || c.starts_with(&format!("{f}_"))
             })
         })
         .collect();
