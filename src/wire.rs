@@ -362,6 +362,9 @@ pub struct ProgressDto {
     pub total_cost: f64,
     pub moves_accepted: u64,
     pub elapsed_ms: u64,
+    /// (max_cost − lower_bound) / lower_bound; absent while there are no costs yet.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gap: Option<f64>,
 }
 
 impl From<&Progress> for ProgressDto {
@@ -373,6 +376,7 @@ impl From<&Progress> for ProgressDto {
             total_cost: p.total_cost,
             moves_accepted: p.moves_accepted,
             elapsed_ms: p.elapsed.as_millis() as u64,
+            gap: p.gap,
         }
     }
 }
@@ -439,6 +443,9 @@ pub struct SolutionDto {
     pub stop_reason: String,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lower_bound: Option<f64>,
+    /// (max_cost − lower_bound) / lower_bound; absent without a positive bound.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gap: Option<f64>,
     pub convergence: Vec<ProgressDto>,
 }
 
@@ -467,6 +474,7 @@ impl SolutionDto {
             elapsed_ms: s.elapsed.as_millis() as u64,
             stop_reason: s.stop_reason.as_str().to_string(),
             lower_bound: s.lower_bound,
+            gap: s.gap(),
             convergence: s.convergence.iter().map(ProgressDto::from).collect(),
         }
     }

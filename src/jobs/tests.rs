@@ -135,6 +135,7 @@ fn chatty(p: &Problem, o: &Options, obs: &mut dyn Observer, stop: &StopSignal) -
             total_cost: 9000.0,
             moves_accepted: pass.into(),
             elapsed: Duration::from_millis(pass.into()),
+            gap: None,
         });
     }
     mtsp_solver::solve(p, o, obs, stop)

@@ -18,10 +18,12 @@
 //! - `plan`: the state the searches mutate (`Plan`) and the lexicographic objective.
 //! - `construct`: the first plan: the paper's partition, or a giant tour cut into trips.
 //! - `search`: the migration passes (`paper`, `fast`); `improve`: ruin and recreate.
+//! - `bound`: the proved lower bounds on the makespan behind `lower_bound` and `gap`.
 //! - `pipeline`: both algorithms end to end; `check`: the independent checker.
 
 #![forbid(unsafe_code)]
 
+mod bound;
 mod check;
 mod construct;
 mod improve;

@@ -5,6 +5,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
+use crate::bound;
 use crate::construct::{giant, partition};
 use crate::improve;
 use crate::metric::neighbors::Candidates;
@@ -33,8 +34,8 @@ pub(crate) enum Space {
     Sphere(Vec<[f64; 3]>),
     /// A table of shortest-path lengths: row scans, and the bound holds.
     Paths,
-    /// A caller's matrix (or grid lengths): row scans, and no bound (the triangle inequality
-    /// need not hold).
+    /// A caller's matrix (or grid lengths): row scans, and only the spanning-forest bound (the
+    /// triangle inequality need not hold).
     Abstract,
 }
 
@@ -63,11 +64,19 @@ pub(crate) fn run(
     let planar = matches!(space, Space::Plane);
     let partition =
         || partition::nearest_depot_partition(m, planar.then_some(&points[..]), k, n, &cands);
-    let lower_bound = (!matches!(space, Space::Abstract)).then(|| {
-        (0..n)
-            .map(|t| 2.0 * m.dist(cands.depots(t)[0] as usize, k + t))
-            .fold(0.0, f64::max)
-    });
+    // Before construction, so every progress report can carry the gap.
+    let plane: Vec<[f64; 3]>;
+    let spatial = match &space {
+        Space::Plane => {
+            plane = points.iter().map(|p| [p[0], p[1], 0.0]).collect();
+            bound::Points::Spatial(&plane)
+        }
+        Space::Sphere(units) => bound::Points::Spatial(units),
+        Space::Paths | Space::Abstract => bound::Points::Table,
+    };
+    let triangle = !matches!(space, Space::Abstract);
+    let lower_bound = Some(bound::lower_bound(m, spatial, &cands, k, n, triangle));
+    watch.set_lower_bound(lower_bound);
     let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
 
     let (plan, passes, stopped) = match options.algorithm {

@@ -30,7 +30,17 @@ pub struct Solution {
     pub stop_reason: StopReason,
     /// The progress after each pass and phase.
     pub convergence: Vec<Progress>,
-    /// A proved lower bound on `max_cost` (2 × the farthest task from its nearest depot), where
-    /// the metric makes it one (Euclidean, geographic and exact obstacle distances).
+    /// A proved lower bound on the makespan of any plan: the larger of the minimum spanning
+    /// forest of the tasks rooted at the depots over k (every metric) and, where the triangle
+    /// inequality holds (Euclidean, geographic, exact obstacle paths), 2 × the distance from the
+    /// farthest task to its nearest depot. See the `bound` module for the proofs.
     pub lower_bound: Option<f64>,
+}
+
+impl Solution {
+    /// `(max_cost − lower_bound) / lower_bound`: a certificate that no plan's makespan is lower
+    /// than `max_cost / (1 + gap)`. None without a positive bound.
+    pub fn gap(&self) -> Option<f64> {
+        crate::progress::control::gap(self.max_cost, self.lower_bound)
+    }
 }

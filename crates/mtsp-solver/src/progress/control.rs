@@ -22,6 +22,9 @@ pub struct RunControl<'a> {
     last_report: Instant,
     curve: Vec<Progress>,
     stopped: Option<StopReason>,
+    /// The proved bound on the makespan, once the pipeline has it: every report's gap is
+    /// measured against it.
+    lower_bound: Option<f64>,
     pub moves: u64,
 }
 
@@ -42,12 +45,18 @@ impl<'a> RunControl<'a> {
             last_report: start,
             curve: Vec::new(),
             stopped: None,
+            lower_bound: None,
             moves: 0,
         }
     }
 
     pub fn elapsed(&self) -> Duration {
         self.start.elapsed()
+    }
+
+    /// Sets the bound every later report measures its gap against.
+    pub fn set_lower_bound(&mut self, bound: Option<f64>) {
+        self.lower_bound = bound;
     }
 
     pub fn stop_signal(&self) -> &'a StopSignal {
@@ -134,6 +143,7 @@ impl<'a> RunControl<'a> {
                 total_cost: 0.0,
                 moves_accepted: 0,
                 elapsed: self.elapsed(),
+                gap: None,
             };
             self.last_report = Instant::now();
             if self.observer.report(&p) == Control::Stop {
@@ -154,6 +164,7 @@ impl<'a> RunControl<'a> {
             total_cost: loads.total(),
             moves_accepted: self.moves,
             elapsed: self.elapsed(),
+            gap: gap(loads.max(), self.lower_bound),
         }
     }
 
@@ -172,6 +183,14 @@ impl<'a> RunControl<'a> {
     pub fn into_curve(self) -> Vec<Progress> {
         self.curve
     }
+}
+
+/// How far `max_cost` may be above the optimum, relative to `lower_bound`: `(max − lb) / lb`,
+/// or none without a positive bound.
+pub(crate) fn gap(max_cost: f64, lower_bound: Option<f64>) -> Option<f64> {
+    lower_bound
+        .filter(|&lb| lb > 0.0)
+        .map(|lb| (max_cost - lb) / lb)
 }
 
 /// The routes of `tours` as a `Solution` numbers them: there are as many tours as agents, and

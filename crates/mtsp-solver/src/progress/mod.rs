@@ -47,6 +47,10 @@ pub struct Progress {
     /// Moves accepted since the solve began.
     pub moves_accepted: u64,
     pub elapsed: Duration,
+    /// `(max_cost − lower_bound) / lower_bound` against the solve's proved bound: how far the
+    /// makespan may be above the optimum at most. None before there are costs, and without a
+    /// positive bound.
+    pub gap: Option<f64>,
 }
 
 /// Whether the solver should go on after a report.
