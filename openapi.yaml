@@ -250,7 +250,7 @@ paths:
               example: |
                 event: progress
                 id: 1
-                data: {"phase":"construct","pass":0,"max_cost":250.1,"total_cost":712.4,"moves_accepted":0,"elapsed_ms":2}
+                data: {"phase":"construct","pass":0,"max_cost":250.1,"total_cost":712.4,"moves_accepted":0,"elapsed_ms":2,"gap":0.214}
 
                 event: plan
                 data: {"max_cost":250.1,"total_cost":712.4,"routes":[{"agent":"uav-1","tasks":["t-2","t-1"],"cost":250.1}, ...]}
@@ -779,6 +779,14 @@ components:
         elapsed_ms:
           type: integer
           minimum: 0
+        gap:
+          type: number
+          description: >-
+            (max_cost − lower_bound) / lower_bound against the solve's proved lower bound (see
+            the solution's `lower_bound`): the makespan of this plan is at most this fraction
+            above the optimum. The bound is computed before construction, so every report with
+            costs carries it; absent in `distances` reports and when the bound is 0.
+          example: 0.183
     Job:
       type: object
       required: [id, status, created_at, started_at, finished_at, agents, tasks, progress, error]
@@ -897,8 +905,20 @@ components:
         lower_bound:
           type: number
           description: >-
-            A proved lower bound on max_cost (2 × the distance from the farthest task to its
-            nearest depot), for Euclidean and geographic problems.
+            A proved lower bound on the makespan of any plan for this problem, for every
+            distance kind: the larger of MSF / k (the weight of a minimum spanning forest of the
+            tasks rooted at the depots, with each pair's cheaper direction on asymmetric
+            matrices, divided by the number of agents) and, where the triangle inequality holds
+            (Euclidean, geographic, exact obstacle paths), 2 × the distance from the farthest task
+            to its nearest depot. Absent only when a stop came before the distances existed.
+          example: 4.47
+        gap:
+          type: number
+          description: >-
+            (max_cost − lower_bound) / lower_bound: a certificate that no plan has a makespan
+            below max_cost / (1 + gap). 0 means max_cost is optimal. Absent when there is no
+            positive bound (every task on a depot, say).
+          example: 0.447
         convergence:
           type: array
           items:
@@ -1166,6 +1186,7 @@ components:
           total_cost: 12.94
           moves_accepted: 0
           elapsed_ms: 1
+          gap: 0.447
         error: null
     CancelledJob:
       value:
@@ -1235,6 +1256,7 @@ components:
         elapsed_ms: 1
         stop_reason: converged
         lower_bound: 4.47
+        gap: 0.447
         convergence:
           - phase: construct
             pass: 0
@@ -1242,3 +1264,4 @@ components:
             total_cost: 12.94
             moves_accepted: 0
             elapsed_ms: 0
+            gap: 0.447

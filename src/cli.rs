@@ -234,8 +234,11 @@ impl Reporter {
     }
 
     fn show(&mut self, p: &Progress) -> Control {
+        let gap = p
+            .gap
+            .map_or(String::new(), |g| format!("  gap {:.2}%", 100.0 * g));
         let line = format!(
-            "{:<9} pass {:>4}  max {:.6}  total {:.6}  moves {}  {:.2}s",
+            "{:<9} pass {:>4}  max {:.6}  total {:.6}{gap}  moves {}  {:.2}s",
             p.phase.as_str(),
             p.pass,
             p.max_cost,

@@ -3,7 +3,9 @@
 //!
 //! One point per progress report, coloured by its phase, joined by steps (a report's values hold
 //! until the next one); a dashed line marks where each phase begins, and the passes show as
-//! `data-pass` on the points.
+//! `data-pass` on the points. Where the reports carry a gap, the max_cost panel also draws the
+//! proved lower bound (`max_cost / (1 + gap)`) as a dashed line, and the heading states the last
+//! report's gap: how far above the optimum the makespan can be at most.
 
 use svg::node::element::path::Data;
 use svg::node::element::{Circle, Group, Line, Path, Rectangle, Text, Title};
@@ -50,6 +52,19 @@ pub fn svg(points: &[ProgressDto], heading: &str) -> String {
         .map(|p| px(LEFT + p.elapsed_ms as f64 / 1000.0 / t_max * plot_w))
         .collect();
     let (time_ticks, time_decimals) = ticks(0.0, t_max, 8);
+    let bound = points
+        .iter()
+        .rev()
+        .find_map(|p| p.gap.filter(|&g| g > -1.0).map(|g| p.max_cost / (1.0 + g)));
+    let last_gap = points.last().and_then(|p| p.gap);
+    let caption = match last_gap {
+        Some(g) => format!(
+            "{heading} · {} progress reports · gap {:.2}%",
+            points.len(),
+            100.0 * g
+        ),
+        None => format!("{heading} · {} progress reports", points.len()),
+    };
     let mut doc = Document::new()
         .set("width", WIDTH)
         .set("height", HEIGHT)
@@ -64,7 +79,7 @@ pub fn svg(points: &[ProgressDto], heading: &str) -> String {
                 .set("fill", "#fff"),
         )
         .add(
-            Text::new(format!("{heading} · {} progress reports", points.len()))
+            Text::new(caption)
                 .set("class", "heading")
                 .set("x", LEFT)
                 .set("y", 22)
@@ -80,7 +95,14 @@ pub fn svg(points: &[ProgressDto], heading: &str) -> String {
     ];
     for (n, (name, values)) in series.iter().enumerate() {
         let top = TOP + n as f64 * (PANEL + GAP);
-        doc = doc.add(panel(name, top, points, &xs, values, &time_ticks, t_max));
+        let bound = if *name == "max_cost" { bound } else { None };
+        let view = View {
+            top,
+            xs: &xs,
+            time_ticks: &time_ticks,
+            t_max,
+        };
+        doc = doc.add(panel(name, points, values, bound, &view));
     }
     let axis_y = TOP + 2.0 * PANEL + GAP;
     let mut labels = Group::new()
@@ -111,19 +133,33 @@ pub fn svg(points: &[ProgressDto], heading: &str) -> String {
     doc.to_string()
 }
 
-/// One panel: the frame, the grid with its cost labels, phase starts, the step line and the
-/// points.
+/// Where a panel sits and its time axis.
+struct View<'a> {
+    top: f64,
+    /// The reports' x positions.
+    xs: &'a [f32],
+    time_ticks: &'a [f64],
+    t_max: f64,
+}
+
+/// One panel: the frame, the grid with its cost labels, phase starts, the lower bound if there
+/// is one, the step line and the points.
 fn panel(
     name: &str,
-    top: f64,
     points: &[ProgressDto],
-    xs: &[f32],
     values: &[f64],
-    time_ticks: &[f64],
-    t_max: f64,
+    bound: Option<f64>,
+    view: &View,
 ) -> Group {
+    let View {
+        top,
+        xs,
+        time_ticks,
+        t_max,
+    } = *view;
     let plot_w = WIDTH - LEFT - RIGHT;
-    let (lo, hi) = padded_range(values);
+    let ranged: Vec<f64> = values.iter().copied().chain(bound).collect();
+    let (lo, hi) = padded_range(&ranged);
     let y = |v: f64| px(top + (hi - v) / (hi - lo) * PANEL);
     let bottom = px(top + PANEL);
     let mut group = Group::new()
@@ -170,6 +206,25 @@ fn panel(
         }
     }
     group = group.add(starts);
+    if let Some(lb) = bound {
+        group = group.add(
+            Group::new()
+                .set("class", "lower-bound")
+                .set("data-value", lb)
+                .add(
+                    horizontal(y(lb), LEFT, LEFT + plot_w)
+                        .set("stroke", "#9467bd")
+                        .set("stroke-dasharray", "6 4"),
+                )
+                .add(
+                    Text::new(format!("lower bound {lb:.prec$}", prec = decimals + 1))
+                        .set("x", px(LEFT + plot_w - 4.0))
+                        .set("y", px(f64::from(y(lb)) - 4.0))
+                        .set("text-anchor", "end")
+                        .set("fill", "#9467bd"),
+                ),
+        );
+    }
     if let Some((&x0, rest)) = xs.split_first() {
         let mut data = Data::new().move_to((x0, y(values[0])));
         for (i, &x) in rest.iter().enumerate() {
@@ -268,6 +323,7 @@ mod tests {
             total_cost: total,
             moves_accepted: 0,
             elapsed_ms: ms,
+            gap: None,
         }
     }
 
@@ -311,5 +367,50 @@ mod tests {
         let flat = vec![report("search", 1, 5.0, 5.0, 0); 3];
         let text = svg(&flat, "flat");
         assert!(!text.contains("NaN") && !text.contains("inf"), "{text}");
+    }
+
+    #[test]
+    fn the_bound_is_drawn_below_the_curve_only_when_the_reports_carry_a_gap() {
+        let with_gap = |mut p: ProgressDto, lb: f64| {
+            p.gap = Some((p.max_cost - lb) / lb);
+            p
+        };
+        let reports = vec![
+            with_gap(report("construct", 0, 90.0, 300.0, 1), 40.0),
+            with_gap(report("search", 1, 60.0, 270.0, 9), 40.0),
+        ];
+        let text = svg(&reports, "job x");
+        let doc = roxmltree::Document::parse(&text).unwrap();
+        let bounds: Vec<roxmltree::Node> = doc
+            .descendants()
+            .filter(|n| n.attribute("class") == Some("lower-bound"))
+            .collect();
+        assert_eq!(bounds.len(), 1);
+        let value: f64 = bounds[0].attribute("data-value").unwrap().parse().unwrap();
+        assert!((value - 40.0).abs() < 1e-9, "{value}");
+        // Drawn below every point of the max_cost panel: the range was widened to hold it.
+        let line_y: f64 = bounds[0]
+            .descendants()
+            .find(|n| n.has_tag_name("line"))
+            .and_then(|l| l.attribute("y1"))
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!(line_y < TOP + PANEL, "inside the panel: {line_y}");
+        let point_ys: Vec<f64> = doc
+            .descendants()
+            .filter(|n| n.attribute("data-series") == Some("max_cost"))
+            .flat_map(|panel| panel.descendants())
+            .filter(|n| n.attribute("class") == Some("point"))
+            .map(|n| n.attribute("cy").unwrap().parse().unwrap())
+            .collect();
+        assert_eq!(point_ys.len(), 2);
+        assert!(
+            point_ys.iter().all(|&y| y < line_y),
+            "{point_ys:?} {line_y}"
+        );
+        assert!(text.contains("gap 50.00%"), "the last report's gap");
+        let plain = svg(&[report("search", 1, 60.0, 270.0, 9)], "job y");
+        assert!(!plain.contains("lower-bound") && !plain.contains("gap "));
     }
 }

@@ -203,6 +203,23 @@ async fn the_page_solves_a_generated_problem_and_shows_its_routes() {
         .filter(|r| !r.tasks.is_empty())
         .count();
     assert!(busy > 0);
+    let gap = format!("gap {:.2}%", 100.0 * solution.gap.expect("a bound"));
+    let lines: Value = browser
+        .execute(
+            "return [document.getElementById('map-caption').textContent,
+                     document.getElementById('progress').textContent];",
+            vec![],
+        )
+        .await
+        .unwrap();
+    assert!(
+        lines[0].as_str().unwrap().contains(&gap),
+        "the caption states the {gap}: {lines}"
+    );
+    assert!(
+        lines[1].as_str().unwrap().contains("gap "),
+        "so does the progress line: {lines}"
+    );
     assert_eq!(count(&browser, "#map path[data-route]").await, busy);
     assert_eq!(count(&browser, "#map circle[data-task]").await, 90);
     assert_eq!(count(&browser, "#map path[data-depot]").await, 6);

@@ -107,6 +107,42 @@ async fn the_convergence_has_one_point_per_progress_event() {
 }
 
 #[tokio::test]
+async fn the_convergence_draws_the_lower_bound_and_states_the_final_gap() {
+    let app = spawn_app().await;
+    let id = app.submit(&body(&problem(4, 150, 2), json!({}))).await;
+    app.wait_final(&id).await;
+    let solution = app.solution(&id).await;
+    let lb = solution
+        .lower_bound
+        .expect("a Euclidean problem has a bound");
+    let gap = solution.gap.expect("and a gap");
+    assert!((gap - (solution.max_cost - lb) / lb).abs() < 1e-12);
+    let text = svg(&app, &format!("/v1/jobs/{id}/convergence.svg")).await;
+    let doc = roxmltree::Document::parse(&text).expect("the chart is XML");
+    let panel = doc
+        .descendants()
+        .find(|n| has_class(n, "panel") && n.attribute("data-series") == Some("max_cost"))
+        .expect("a max_cost panel");
+    let bound = panel
+        .descendants()
+        .find(|n| has_class(n, "lower-bound"))
+        .expect("the bound is drawn in the max_cost panel");
+    let drawn: f64 = bound.attribute("data-value").unwrap().parse().unwrap();
+    assert!((drawn - lb).abs() <= 1e-9 * lb, "{drawn} vs {lb}");
+    let line = bound
+        .descendants()
+        .find(|n| n.has_tag_name("line"))
+        .expect("a line");
+    assert!(line.attribute("stroke-dasharray").is_some(), "dashed");
+    assert_eq!(line.attribute("y1"), line.attribute("y2"), "level");
+    assert_eq!(count(&doc, "lower-bound"), 1, "not in the total_cost panel");
+    assert!(
+        text.contains(&format!("gap {:.2}%", 100.0 * gap)),
+        "the heading states the gap"
+    );
+}
+
+#[tokio::test]
 async fn a_running_job_has_a_curve_so_far_but_no_plan_yet() {
     let app = spawn_app().await;
     let id = app.submit(&big_body(json!({"time_limit_s": 600}))).await;
