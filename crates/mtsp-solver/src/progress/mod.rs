@@ -48,6 +48,10 @@ pub struct Progress {
     /// Moves accepted into the plan reported so far, as `Solution::moves_accepted` counts them.
     pub moves_accepted: u64,
     pub elapsed: Duration,
+    /// `(max_cost − lower_bound) / lower_bound` against the solve's proved bound: how far the
+    /// makespan may be above the optimum at most. None before there are costs, and without a
+    /// positive bound.
+    pub gap: Option<f64>,
 }
 
 /// Whether the solver should go on after a report.
