@@ -44,9 +44,29 @@ paths:
       operationId: createJob
       summary: Submit a problem as a job.
       description: |
-        The job is queued for the worker pool and solved with its options' time limit (or
-        the server's default), capped by the server's maximum. Beyond the queue's capacity
-        the answer is 429 with `Retry-After`.
+        The job is written to the store (SQLite, or PostgreSQL shared by replicas) before the
+        202, so an accepted job survives a crash or a restart, and any replica answers for it.
+        It is solved with its options' time limit (or the server's default), capped by the
+        server's maximum. Beyond the queue's capacity (counted across replicas), or beyond
+        `MTSP_KEY_MAX_ACTIVE` queued and running jobs of one API key, the answer is 429 with
+        `Retry-After`.
+
+        With an `Idempotency-Key`, a retry is safe: the same key with the same body answers
+        200 with the job the first submission made (same id, same `Location`) for as long as
+        that job is kept (`MTSP_JOB_TTL_S` after it finishes); the same key with another body
+        is a 422. Keys are per API key.
+      parameters:
+        - name: Idempotency-Key
+          in: header
+          required: false
+          description: >-
+            A client's unique key for this submission: a string of up to 255 printable ASCII
+            characters, bare or as an RFC 8941 string (`"…"`).
+          schema:
+            type: string
+            minLength: 1
+            maxLength: 257
+          example: '"order-4711-plan-1"'
       requestBody:
         required: true
         content:
@@ -65,8 +85,24 @@ paths:
               integerIds:
                 $ref: '#/components/examples/IntegerIdProblem'
       responses:
+        '200':
+          description: >-
+            A retry: the `Idempotency-Key` and the body of an earlier submission; its job, as
+            it is now.
+          headers:
+            Location:
+              description: The job's URL, `/v1/jobs/{id}`.
+              schema:
+                type: string
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Job'
+              examples:
+                queuedJob:
+                  $ref: '#/components/examples/QueuedJob'
         '202':
-          description: Accepted; the job is queued.
+          description: Accepted; the job is stored and queued.
           headers:
             Location:
               description: The job's URL, `/v1/jobs/{id}`.
@@ -824,7 +860,7 @@ components:
           example: 0.183
     Job:
       type: object
-      required: [id, status, created_at, started_at, finished_at, agents, tasks, progress, error]
+      required: [id, status, created_at, started_at, finished_at, agents, tasks, attempts, progress, error]
       properties:
         id:
           type: string
@@ -846,6 +882,15 @@ components:
         tasks:
           type: integer
           minimum: 1
+        attempts:
+          type: integer
+          minimum: 0
+          description: >-
+            How many runs of the job have started. More than 1 after its replica crashed or
+            shut down while it ran: it went back to the queue and ran again (from the start;
+            the better of the runs' plans is the solution). A job whose runs were lost 3 times
+            is `failed`.
+          example: 1
         progress:
           anyOf:
             - $ref: '#/components/schemas/Progress'
@@ -1245,6 +1290,7 @@ components:
         finished_at: null
         agents: 2
         tasks: 4
+        attempts: 0
         progress: null
         error: null
     SucceededJob:
@@ -1256,6 +1302,7 @@ components:
         finished_at: '2026-12-13T09:00:00.012Z'
         agents: 2
         tasks: 4
+        attempts: 1
         progress:
           phase: polish
           pass: 2
@@ -1274,6 +1321,7 @@ components:
         finished_at: '2026-12-13T09:00:03.100Z'
         agents: 200
         tasks: 20000
+        attempts: 1
         progress:
           phase: polish
           pass: 4
@@ -1291,6 +1339,7 @@ components:
         finished_at: null
         agents: 200
         tasks: 20000
+        attempts: 1
         progress:
           phase: construct
           pass: 0
@@ -1309,6 +1358,7 @@ components:
             finished_at: '2026-12-13T09:00:00.012Z'
             agents: 2
             tasks: 4
+            attempts: 1
             progress: null
             error: null
         next_cursor: null

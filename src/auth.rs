@@ -31,3 +31,20 @@ impl fmt::Display for Owner {
         }
     }
 }
+
+/// A handler's caller: the owner an authentication layer put in the request, or the anonymous
+/// one when the service runs without keys.
+impl<S: Send + Sync> axum::extract::FromRequestParts<S> for Owner {
+    type Rejection = std::convert::Infallible;
+
+    async fn from_request_parts(
+        parts: &mut axum::http::request::Parts,
+        _: &S,
+    ) -> Result<Owner, Self::Rejection> {
+        Ok(parts
+            .extensions
+            .get::<Owner>()
+            .cloned()
+            .unwrap_or_else(Owner::anonymous))
+    }
+}

@@ -21,6 +21,11 @@ pub const DEFAULT_MAX_AGENTS: usize = 10_000;
 pub const DEFAULT_MAX_TASKS: usize = 1_000_000;
 pub const DEFAULT_REQUEST_TIMEOUT_S: u64 = 60;
 pub const DEFAULT_SSE_KEEP_ALIVE_S: u64 = 15;
+/// A SQLite file in the working directory: jobs survive restarts with nothing installed.
+pub const DEFAULT_DATABASE_URL: &str = "sqlite:mtsp.db";
+pub const DEFAULT_LEASE_S: u64 = 10;
+/// 640 MiB (see `jobs::DEFAULT_MEMORY_BUDGET`).
+pub const DEFAULT_SOLVE_MEMORY_MB: u64 = crate::jobs::DEFAULT_MEMORY_BUDGET / (1024 * 1024);
 /// 128 MiB: the distance table of 4096 nodes.
 pub const DEFAULT_MAX_TABLE_BYTES: u64 = mtsp_solver::metric::obstacles::DEFAULT_MAX_TABLE_BYTES;
 
@@ -81,6 +86,19 @@ pub struct Config {
     /// (422 naming `/distance` beyond).
     #[arg(long, env = "MTSP_MAX_TABLE_BYTES", default_value_t = DEFAULT_MAX_TABLE_BYTES)]
     pub max_table_bytes: u64,
+    /// Where jobs are kept: `sqlite:PATH` (a file, created if missing; one server per file),
+    /// `sqlite::memory:` (inside the process: jobs die with it), or `postgres://USER@HOST/DB`
+    /// (shared by any number of replicas).
+    #[arg(long, env = "MTSP_DATABASE_URL", default_value = DEFAULT_DATABASE_URL)]
+    pub database_url: String,
+    /// Seconds a replica's claim on a running job lasts without renewal (it renews four times
+    /// a second); a job whose replica died runs elsewhere once its lease lapses.
+    #[arg(long, env = "MTSP_LEASE_S", default_value_t = DEFAULT_LEASE_S)]
+    pub lease_s: u64,
+    /// The memory the solves running in this process may hold together, in MiB, as estimated
+    /// from their sizes; a job that would pass it waits in the store.
+    #[arg(long, env = "MTSP_SOLVE_MEMORY_MB", default_value_t = DEFAULT_SOLVE_MEMORY_MB)]
+    pub solve_memory_mb: u64,
     /// `text` or `json`.
     #[arg(long, env = "MTSP_LOG_FORMAT", value_enum, default_value_t = LogFormat::Text)]
     pub log_format: LogFormat,
@@ -103,6 +121,9 @@ impl Default for Config {
             request_timeout_s: DEFAULT_REQUEST_TIMEOUT_S,
             sse_keep_alive_s: DEFAULT_SSE_KEEP_ALIVE_S,
             max_table_bytes: DEFAULT_MAX_TABLE_BYTES,
+            database_url: DEFAULT_DATABASE_URL.into(),
+            lease_s: DEFAULT_LEASE_S,
+            solve_memory_mb: DEFAULT_SOLVE_MEMORY_MB,
             log_format: LogFormat::Text,
         }
     }
@@ -130,6 +151,10 @@ impl Config {
 
     pub fn max_time_limit(&self) -> Duration {
         secs(self.max_time_limit_s)
+    }
+
+    pub fn lease(&self) -> Duration {
+        Duration::from_secs(self.lease_s.max(1))
     }
 
     pub fn shutdown_grace(&self) -> Duration {

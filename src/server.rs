@@ -9,7 +9,7 @@ use tokio::net::TcpListener;
 
 use crate::api::{self, AppState, Limits};
 use crate::config::Config;
-use crate::jobs::{self, Jobs};
+use crate::jobs::{self, Jobs, Store, StoreError};
 
 /// A configured service, ready to run on a listener.
 pub struct Server {
@@ -18,22 +18,33 @@ pub struct Server {
 }
 
 impl Server {
-    /// Starts the worker pool; nothing listens until `run`.
-    pub fn new(config: Config) -> Server {
+    /// Opens the store (applying its migrations) and starts the workers; nothing listens
+    /// until `run`.
+    pub async fn new(config: Config) -> Result<Server, StoreError> {
         crate::telemetry::metrics();
-        let jobs = Jobs::start(jobs::Settings {
-            workers: config.workers(),
-            queue_capacity: config.queue_capacity,
-            ttl: config.job_ttl(),
-            default_time_limit: config.default_time_limit(),
-            max_time_limit: config.max_time_limit(),
-            solve: mtsp_solver::solve,
-        });
+        let limits = Limits::from_config(&config);
+        let store = Store::open(&config.database_url, config.lease()).await?;
+        let jobs = Jobs::start(
+            jobs::Settings {
+                workers: config.workers(),
+                queue_capacity: config.queue_capacity,
+                ttl: config.job_ttl(),
+                default_time_limit: config.default_time_limit(),
+                max_time_limit: config.max_time_limit(),
+                caps: limits.caps(),
+                memory_budget: config.solve_memory_mb.saturating_mul(1024 * 1024),
+                owner_max_active: 0,
+                poll: Duration::from_millis(250),
+                solve: mtsp_solver::solve,
+            },
+            store,
+        )
+        .await?;
         let state = AppState {
             jobs,
-            limits: Arc::new(Limits::from_config(&config)),
+            limits: Arc::new(limits),
         };
-        Server { config, state }
+        Ok(Server { config, state })
     }
 
     pub fn jobs(&self) -> Jobs {
@@ -53,18 +64,6 @@ impl Server {
         shutdown: impl Future<Output = ()> + Send + 'static,
     ) -> std::io::Result<()> {
         let jobs = self.state.jobs.clone();
-        let sweep_every =
-            (self.config.job_ttl() / 4).clamp(Duration::from_millis(100), Duration::from_secs(30));
-        let sweeper = {
-            let jobs = jobs.clone();
-            tokio::spawn(async move {
-                let mut tick = tokio::time::interval(sweep_every);
-                loop {
-                    tick.tick().await;
-                    jobs.sweep();
-                }
-            })
-        };
         let grace = self.config.shutdown_grace();
         let (drain_tx, drain_rx) = tokio::sync::oneshot::channel();
         let draining = jobs.clone();
@@ -84,7 +83,6 @@ impl Server {
             }
             Err(_) => jobs.shutdown(Duration::ZERO).await,
         }
-        sweeper.abort();
         tracing::info!("stopped");
         served
     }
@@ -119,18 +117,19 @@ pub async fn shutdown_signal() {
 pub async fn serve(config: Config) -> std::io::Result<()> {
     crate::telemetry::init_tracing(config.log_format);
     crate::telemetry::metrics();
-    let listener = TcpListener::bind(config.listen).await?;
+    let (workers, queue_capacity) = (config.workers(), config.queue_capacity);
+    let listen = config.listen;
+    // The store first: a wrong database URL fails before anything listens.
+    let server = Server::new(config)
+        .await
+        .map_err(|e| std::io::Error::other(e.to_string()))?;
+    let listener = TcpListener::bind(listen).await?;
     let addr = listener.local_addr()?;
     {
         let mut out = std::io::stdout().lock();
         writeln!(out, "mtsp listening on http://{addr}")?;
         out.flush()?;
     }
-    tracing::info!(
-        %addr,
-        workers = config.workers(),
-        queue_capacity = config.queue_capacity,
-        "listening"
-    );
-    Server::new(config).run(listener, shutdown_signal()).await
+    tracing::info!(%addr, workers, queue_capacity, "listening");
+    server.run(listener, shutdown_signal()).await
 }

@@ -61,6 +61,15 @@ pub enum ApiError {
     UnsupportedMediaType(String),
     #[error("the queue is full")]
     QueueFull { retry_after_s: u64 },
+    /// The caller's API key has as many queued and running jobs as it may (429).
+    #[error("this API key has as many active jobs as it may have; retry when one finishes")]
+    OwnerFull { retry_after_s: u64 },
+    /// An `Idempotency-Key` sent before with another body (422).
+    #[error("the Idempotency-Key header {0:?} was sent before with another body; use a new key for a new job")]
+    KeyReused(String),
+    /// The job store did not answer (503 with `Retry-After`); the cause is logged.
+    #[error("the job store is unavailable; retry shortly")]
+    StoreDown(String),
     #[error("{0}")]
     Unavailable(String),
     /// Logged in full; the client only learns that something went wrong.
@@ -73,6 +82,12 @@ pub enum ApiError {
     /// Any other status an inner layer produced.
     #[error("{1}")]
     Other(StatusCode, String),
+}
+
+impl From<crate::jobs::StoreError> for ApiError {
+    fn from(e: crate::jobs::StoreError) -> ApiError {
+        ApiError::StoreDown(e.to_string())
+    }
 }
 
 impl From<ProblemError> for ApiError {
@@ -100,8 +115,11 @@ impl ApiError {
             ApiError::NoSolution(_) => StatusCode::CONFLICT,
             ApiError::TooLarge(_) => StatusCode::PAYLOAD_TOO_LARGE,
             ApiError::UnsupportedMediaType(_) => StatusCode::UNSUPPORTED_MEDIA_TYPE,
-            ApiError::QueueFull { .. } => StatusCode::TOO_MANY_REQUESTS,
-            ApiError::Unavailable(_) => StatusCode::SERVICE_UNAVAILABLE,
+            ApiError::QueueFull { .. } | ApiError::OwnerFull { .. } => {
+                StatusCode::TOO_MANY_REQUESTS
+            }
+            ApiError::KeyReused(_) => StatusCode::UNPROCESSABLE_ENTITY,
+            ApiError::Unavailable(_) | ApiError::StoreDown(_) => StatusCode::SERVICE_UNAVAILABLE,
             ApiError::Internal(_) | ApiError::SolveFailed(_) => StatusCode::INTERNAL_SERVER_ERROR,
             ApiError::Other(s, _) => *s,
         }
@@ -120,7 +138,10 @@ impl ApiError {
             ApiError::TooLarge(_) => "too-large",
             ApiError::UnsupportedMediaType(_) => "unsupported-media-type",
             ApiError::QueueFull { .. } => "queue-full",
+            ApiError::OwnerFull { .. } => "too-many-active-jobs",
+            ApiError::KeyReused(_) => "idempotency-key-reused",
             ApiError::Unavailable(_) => "unavailable",
+            ApiError::StoreDown(_) => "store-unavailable",
             ApiError::Internal(_) | ApiError::SolveFailed(_) => "internal",
             ApiError::Other(..) => "error",
         }
@@ -167,13 +188,20 @@ impl IntoResponse for ApiError {
         let mut res = (self.status(), body).into_response();
         res.headers_mut()
             .insert(header::CONTENT_TYPE, HeaderValue::from_static(PROBLEM_JSON));
-        if let ApiError::Internal(cause) = self {
-            res.extensions_mut().insert(InternalCause(cause));
-            return res;
-        }
-        if let ApiError::QueueFull { retry_after_s } = self {
-            res.headers_mut()
-                .insert(header::RETRY_AFTER, HeaderValue::from(retry_after_s));
+        match self {
+            ApiError::Internal(cause) => {
+                res.extensions_mut().insert(InternalCause(cause));
+            }
+            ApiError::StoreDown(cause) => {
+                res.extensions_mut().insert(InternalCause(cause));
+                res.headers_mut()
+                    .insert(header::RETRY_AFTER, HeaderValue::from(1u64));
+            }
+            ApiError::QueueFull { retry_after_s } | ApiError::OwnerFull { retry_after_s } => {
+                res.headers_mut()
+                    .insert(header::RETRY_AFTER, HeaderValue::from(retry_after_s));
+            }
+            _ => {}
         }
         res
     }

@@ -16,9 +16,10 @@ use mtsp_solver::Problem;
 /// Bodies larger than this are decoded on a blocking thread, off the async workers.
 const DECODE_INLINE_MAX: usize = 64 * 1024;
 
-/// A validated problem and its options, from a JSON body.
+/// A validated problem and its options, from a JSON body, with the body as received (what a
+/// job stores).
 #[derive(Debug)]
-pub struct ProblemJson(pub Problem, pub Options);
+pub struct ProblemJson(pub Problem, pub Options, pub Bytes);
 
 /// Returns true if and only if `value` names JSON (`application/json` or `application/*+json`,
 /// with any parameters).
@@ -65,21 +66,23 @@ impl FromRequest<AppState> for ProblemJson {
         let costly = bytes.len() > DECODE_INLINE_MAX
             || contains(&bytes, b"obstacles")
             || bytes.contains(&b'\\');
-        if costly {
-            tokio::task::spawn_blocking(move || decode(&bytes, &caps))
+        let (problem, options) = if costly {
+            let body = bytes.clone();
+            tokio::task::spawn_blocking(move || decode(&body, &caps))
                 .await
-                .map_err(|e| ApiError::Internal(format!("decoding task: {e}")))?
+                .map_err(|e| ApiError::Internal(format!("decoding task: {e}")))??
         } else {
-            decode(&bytes, &caps)
-        }
+            decode(&bytes, &caps)?
+        };
+        Ok(ProblemJson(problem, options, bytes))
     }
 }
 
 /// Decodes and validates a problem body with the server's caps, as `wire::decode` does for
 /// the CLI too, and maps its errors to 400 (not JSON) and 422 (not a valid problem).
-pub fn decode(bytes: &[u8], caps: &Caps) -> Result<ProblemJson, ApiError> {
+pub fn decode(bytes: &[u8], caps: &Caps) -> Result<(Problem, Options), ApiError> {
     match wire::decode(bytes, caps) {
-        Ok(d) => Ok(ProblemJson(d.problem, d.options)),
+        Ok(d) => Ok((d.problem, d.options)),
         Err(DecodeError::Syntax(s)) => Err(ApiError::MalformedJson(s)),
         Err(DecodeError::Invalid(p)) => Err(ApiError::from(p)),
     }

@@ -1,11 +1,10 @@
 //! The job endpoints and the synchronous solve.
 
-use std::sync::Arc;
 use std::time::Duration;
 
 use axum::extract::rejection::QueryRejection;
 use axum::extract::{Path, Query, State};
-use axum::http::{header, StatusCode};
+use axum::http::{header, HeaderMap, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
 use serde::{Deserialize, Serialize};
@@ -13,7 +12,8 @@ use serde::{Deserialize, Serialize};
 use super::error::ApiError;
 use super::extract::ProblemJson;
 use super::AppState;
-use crate::jobs::{Job, JobId, JobStatus, JobView, SubmitError};
+use crate::auth::Owner;
+use crate::jobs::{JobId, JobStatus, JobView, Submission, SubmitError};
 use crate::wire::SolutionDto;
 
 /// Jobs per page when the caller does not say.
@@ -24,62 +24,119 @@ pub const MAX_PAGE: usize = 100;
 /// How long a cancel waits for a running job to stop before it answers.
 const CANCEL_WAIT: Duration = Duration::from_secs(2);
 
-impl From<SubmitError> for ApiError {
-    fn from(e: SubmitError) -> ApiError {
-        match e {
-            SubmitError::QueueFull => ApiError::QueueFull { retry_after_s: 1 },
-            SubmitError::ShuttingDown => {
-                ApiError::Unavailable("the server is shutting down".into())
-            }
-        }
-    }
-}
+/// The longest `Idempotency-Key` accepted.
+const MAX_KEY_LEN: usize = 255;
 
 fn submit_error(state: &AppState, e: SubmitError) -> ApiError {
     match e {
         SubmitError::QueueFull => ApiError::QueueFull {
             retry_after_s: state.jobs.retry_after_s(),
         },
-        other => other.into(),
+        SubmitError::OwnerFull => ApiError::OwnerFull {
+            retry_after_s: state.jobs.retry_after_s(),
+        },
+        SubmitError::KeyReused => ApiError::KeyReused(String::new()),
+        SubmitError::ShuttingDown => ApiError::Unavailable("the server is shutting down".into()),
+        SubmitError::Store(e) => e.into(),
     }
 }
 
-/// The job with this id, or 404.
-pub fn find(state: &AppState, id: &str) -> Result<Arc<Job>, ApiError> {
-    id.parse::<JobId>()
-        .ok()
-        .and_then(|id| state.jobs.get(&id))
-        .ok_or_else(|| ApiError::NotFound(format!("no job {id:?}")))
+/// The owner's job with this id, or 404 (also for another owner's job: it does not exist for
+/// this caller).
+pub async fn find(state: &AppState, owner: &Owner, id: &str) -> Result<JobView, ApiError> {
+    let not_found = || ApiError::NotFound(format!("no job {id:?}"));
+    let id = id.parse::<JobId>().map_err(|_| not_found())?;
+    state.jobs.get(owner, id).await?.ok_or_else(not_found)
 }
 
 /// The job with this id and its solution: 404 without the job, 409 while it has no solution.
-pub fn find_solution(state: &AppState, id: &str) -> Result<(Arc<Job>, Arc<SolutionDto>), ApiError> {
-    let job = find(state, id)?;
-    match job.solution() {
-        Some(s) => Ok((job, s)),
+pub async fn find_solution(
+    state: &AppState,
+    owner: &Owner,
+    id: &str,
+) -> Result<(JobView, SolutionDto), ApiError> {
+    let job = find(state, owner, id).await?;
+    match state.jobs.store().solution(job.id).await? {
+        Some(json) => {
+            let solution = serde_json::from_str(&json)
+                .map_err(|e| ApiError::Internal(format!("a stored solution: {e}")))?;
+            Ok((job, solution))
+        }
         None => Err(ApiError::NoSolution(format!(
             "job {id} is {} and has no solution",
-            job.status().as_str()
+            job.status.as_str()
         ))),
     }
 }
 
-/// `POST /v1/jobs`: 202 with `Location` and the job.
+/// The job's problem, decoded again from its stored body, off the runtime.
+pub async fn problem_of(state: &AppState, job: &JobView) -> Result<mtsp_solver::Problem, ApiError> {
+    let body = state
+        .jobs
+        .store()
+        .input(job.id)
+        .await?
+        .ok_or_else(|| ApiError::NotFound(format!("no job {:?}", job.id.to_string())))?;
+    let caps = state.limits.caps();
+    let (problem, _) = tokio::task::spawn_blocking(move || super::extract::decode(&body, &caps))
+        .await
+        .map_err(|e| ApiError::Internal(format!("decoding task: {e}")))??;
+    Ok(problem)
+}
+
+/// The `Idempotency-Key` header: an RFC 8941 string (`"…"`) or a bare token, up to 255
+/// printable ASCII characters.
+fn idempotency_key(headers: &HeaderMap) -> Result<Option<String>, ApiError> {
+    let Some(value) = headers.get("idempotency-key") else {
+        return Ok(None);
+    };
+    let bad = |why: &str| ApiError::BadRequest(format!("the Idempotency-Key header {why}"));
+    let text = value
+        .to_str()
+        .map_err(|_| bad("must be printable ASCII"))?
+        .trim();
+    let key = match text.strip_prefix('"') {
+        Some(rest) => rest
+            .strip_suffix('"')
+            .ok_or_else(|| bad("opens a quoted string it does not close"))?,
+        None => text,
+    };
+    if key.is_empty() {
+        return Err(bad("is empty"));
+    }
+    if key.len() > MAX_KEY_LEN {
+        return Err(bad(&format!("is longer than {MAX_KEY_LEN} characters")));
+    }
+    if !key.bytes().all(|b| (0x20..0x7f).contains(&b)) {
+        return Err(bad("must be printable ASCII"));
+    }
+    Ok(Some(key.to_string()))
+}
+
+/// `POST /v1/jobs`: 202 with `Location` and the job, once it is stored; with an
+/// `Idempotency-Key` sent before with the same body, 200 with that job.
 pub async fn create(
     State(state): State<AppState>,
-    ProblemJson(problem, options): ProblemJson,
+    owner: Owner,
+    headers: HeaderMap,
+    ProblemJson(problem, _, body): ProblemJson,
 ) -> Result<Response, ApiError> {
-    let job = state
+    let key = idempotency_key(&headers)?;
+    let submitted = state
         .jobs
-        .submit(problem, options)
-        .map_err(|e| submit_error(&state, e))?;
+        .submit(&owner, &body, &problem, key.as_deref())
+        .await
+        .map_err(|e| match submit_error(&state, e) {
+            ApiError::KeyReused(_) => ApiError::KeyReused(key.clone().unwrap_or_default()),
+            other => other,
+        })?;
+    drop(problem);
+    let (status, job) = match submitted {
+        Submission::Created(job) => (StatusCode::ACCEPTED, job),
+        Submission::Replayed(job) => (StatusCode::OK, job),
+    };
     let location = format!("/v1/jobs/{}", job.id);
-    Ok((
-        StatusCode::ACCEPTED,
-        [(header::LOCATION, location)],
-        Json(job.view()),
-    )
-        .into_response())
+    Ok((status, [(header::LOCATION, location)], Json(job)).into_response())
 }
 
 /// The list's query. An empty `cursor` (`?cursor=`, as a client that fills in every parameter
@@ -97,9 +154,10 @@ pub struct JobList {
     pub next_cursor: Option<String>,
 }
 
-/// `GET /v1/jobs?limit=&cursor=`: newest first.
+/// `GET /v1/jobs?limit=&cursor=`: the caller's jobs, newest first.
 pub async fn list(
     State(state): State<AppState>,
+    owner: Owner,
     query: Result<Query<ListQuery>, QueryRejection>,
 ) -> Result<Json<JobList>, ApiError> {
     let Query(q) = query.map_err(|e| ApiError::BadRequest(e.body_text()))?;
@@ -116,7 +174,7 @@ pub async fn list(
                 .map_err(|_| ApiError::BadRequest(format!("invalid cursor {c:?}")))?,
         ),
     };
-    let page = state.jobs.list(cursor, limit);
+    let page = state.jobs.list(&owner, cursor, limit).await?;
     Ok(Json(JobList {
         jobs: page.jobs,
         next_cursor: page.next_cursor.map(|c| c.to_string()),
@@ -126,23 +184,26 @@ pub async fn list(
 /// `GET /v1/jobs/{id}`.
 pub async fn show(
     State(state): State<AppState>,
+    owner: Owner,
     Path(id): Path<String>,
 ) -> Result<Json<JobView>, ApiError> {
-    Ok(Json(find(&state, &id)?.view()))
+    Ok(Json(find(&state, &owner, &id).await?))
 }
 
 /// `GET /v1/jobs/{id}/solution`: 409 while the job has none.
 pub async fn solution(
     State(state): State<AppState>,
+    owner: Owner,
     Path(id): Path<String>,
     query: Result<Query<SolutionQuery>, QueryRejection>,
 ) -> Result<Response, ApiError> {
     let Query(q) = query.map_err(|e| ApiError::BadRequest(e.body_text()))?;
-    let (job, s) = find_solution(&state, &id)?;
+    let (job, s) = find_solution(&state, &owner, &id).await?;
     match q.format.unwrap_or_default() {
-        SolutionFormat::Json => Ok(Json(&*s).into_response()),
+        SolutionFormat::Json => Ok(Json(&s).into_response()),
         SolutionFormat::Geojson => {
-            let body = crate::geojson::feature_collection(&job.problem, &s);
+            let problem = problem_of(&state, &job).await?;
+            let body = crate::geojson::feature_collection(&problem, &s);
             Ok((
                 [(header::CONTENT_TYPE, "application/geo+json")],
                 body.to_string(),
@@ -168,16 +229,27 @@ pub enum SolutionFormat {
 }
 
 /// `POST /v1/jobs/{id}/cancel`: stops the job and keeps it, with its best solution so far if
-/// it was running. The answer waits briefly for a running solve to stop: 200 with the job once
-/// it is final (also when it already was), 202 with it while it is still stopping.
+/// it was running. The answer waits briefly for a running solve to stop (on whichever replica
+/// runs it): 200 with the job once it is final (also when it already was), 202 with it while
+/// it is still stopping.
 pub async fn cancel(
     State(state): State<AppState>,
+    owner: Owner,
     Path(id): Path<String>,
 ) -> Result<Response, ApiError> {
-    let job = find(&state, &id)?;
-    state.jobs.cancel(&job);
-    let _ = tokio::time::timeout(CANCEL_WAIT, job.finished()).await;
-    let view = job.view();
+    let job = find(&state, &owner, &id).await?;
+    if state.jobs.cancel(&owner, job.id).await?.is_none() {
+        return Err(ApiError::NotFound(format!("no job {id:?}")));
+    }
+    let mut changed = state.jobs.subscribe(job.id);
+    let deadline = tokio::time::Instant::now() + CANCEL_WAIT;
+    let view = loop {
+        let view = find(&state, &owner, &id).await?;
+        if view.status.is_final() || tokio::time::Instant::now() >= deadline {
+            break view;
+        }
+        let _ = tokio::time::timeout(Duration::from_millis(100), changed.changed()).await;
+    };
     let status = if view.status.is_final() {
         StatusCode::OK
     } else {
@@ -190,31 +262,21 @@ pub async fn cancel(
 /// 204, and every endpoint of it answers 404 from then on.
 pub async fn delete(
     State(state): State<AppState>,
+    owner: Owner,
     Path(id): Path<String>,
 ) -> Result<StatusCode, ApiError> {
-    let job = find(&state, &id)?;
-    state.jobs.remove(&job.id);
+    let job = find(&state, &owner, &id).await?;
+    if !state.jobs.delete(&owner, job.id).await? {
+        return Err(ApiError::NotFound(format!("no job {id:?}")));
+    }
     Ok(StatusCode::NO_CONTENT)
 }
 
-/// Cancels an unlisted job if its request goes away before it finishes.
-struct CancelOnDrop {
-    jobs: crate::jobs::Jobs,
-    job: Arc<Job>,
-}
-
-impl Drop for CancelOnDrop {
-    fn drop(&mut self) {
-        if !self.job.status().is_final() {
-            self.jobs.cancel(&self.job);
-        }
-    }
-}
-
-/// `POST /v1/solve`: solves on the pool and answers with the solution; small problems only.
+/// `POST /v1/solve`: solves on the workers and answers with the solution; small problems only.
+/// Nothing of it is stored: it lives as long as its request.
 pub async fn solve(
     State(state): State<AppState>,
-    ProblemJson(problem, mut options): ProblemJson,
+    ProblemJson(problem, mut options, _): ProblemJson,
 ) -> Result<Response, ApiError> {
     let cap = state.limits.sync_max_tasks;
     if problem.tasks().len() > cap {
@@ -233,25 +295,21 @@ pub async fn solve(
     } else {
         options.stop_after = Some(limit);
     }
-    let job = state
+    let run = state
         .jobs
-        .submit_unlisted(problem, options)
+        .solve_now(problem, options)
+        .await
         .map_err(|e| submit_error(&state, e))?;
-    let guard = CancelOnDrop {
-        jobs: state.jobs.clone(),
-        job: job.clone(),
-    };
+    let job = run.job().clone();
     job.finished().await;
-    drop(guard);
+    drop(run);
     match (job.status(), job.solution()) {
         (JobStatus::Succeeded, Some(s)) => Ok(Json(&*s).into_response()),
         (JobStatus::Cancelled, _) => Err(ApiError::Unavailable(
             "the solve was cancelled: the server is shutting down".into(),
         )),
         _ => Err(ApiError::SolveFailed(
-            job.view()
-                .error
-                .unwrap_or_else(|| "the solve failed".into()),
+            job.error().unwrap_or_else(|| "the solve failed".into()),
         )),
     }
 }

@@ -19,7 +19,7 @@ fn px(v: f64) -> f32 {
 /// in hue order).
 fn agent_colour(i: usize) -> String {
     let hue = (i as f64 * 137.507_764) % 360.0;
-    let lightness = if i % 2 == 0 { 0.42 } else { 0.56 };
+    let lightness = if i.is_multiple_of(2) { 0.42 } else { 0.56 };
     hsl_hex(hue, 0.72, lightness)
 }
 

@@ -1,20 +1,19 @@
-//! One job's record: its status, progress history, solution, and the channel that announces
-//! every change.
+//! One run in this process: its status, the progress and plan not yet written to the store, its
+//! solution, and the channel that announces every change. The store holds the job; this holds
+//! what the solve's thread produces until the run's flusher has written it.
 
 use std::collections::VecDeque;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
-use std::time::{Duration, Instant};
 
-use time::OffsetDateTime;
 use tokio::sync::watch;
 
-use super::{JobId, JobStatus, JobView};
+use super::{JobId, JobStatus};
 use crate::wire::{PlanDto, ProgressDto, SolutionDto};
-use mtsp_solver::Problem;
 use mtsp_solver::StopSignal;
 
-/// Progress events kept per job for replay; older ones are dropped.
-const HISTORY: usize = 1024;
+/// Progress events held for the flusher; older ones are dropped if it falls this far behind.
+const PENDING: usize = 1024;
 
 /// Most points a job's convergence curve keeps; past that every other one is dropped, so the
 /// curve still spans the whole run (its start is where it falls fastest) in bounded memory.
@@ -22,15 +21,12 @@ const CURVE: usize = 1024;
 
 pub struct Job {
     pub id: JobId,
-    pub created_at: OffsetDateTime,
     pub agents: usize,
     pub tasks: usize,
-    /// The problem, kept with the job for renderings of its solution (GeoJSON).
-    pub problem: Arc<Problem>,
-    /// The submission order, for listing newest first.
-    pub(crate) seq: u64,
     pub(crate) stop: StopSignal,
     pub(crate) span: tracing::Span,
+    /// Set at shutdown when the run is stopped to go back to the queue rather than to end.
+    hand_back: AtomicBool,
     state: Mutex<State>,
     /// Bumped after every change of `state`; never sent while `state` is locked.
     version: watch::Sender<u64>,
@@ -38,35 +34,37 @@ pub struct Job {
 
 struct State {
     status: JobStatus,
-    started_at: Option<OffsetDateTime>,
-    finished_at: Option<OffsetDateTime>,
-    finished: Option<Instant>,
     error: Option<String>,
     cancel_requested: bool,
-    /// Progress events with their ids (1, 2, ...), the newest last.
+    /// Progress events with their ids, the newest last.
     history: VecDeque<(u64, ProgressDto)>,
     /// Every progress report, thinned past `CURVE`: what the convergence picture draws.
     curve: Vec<ProgressDto>,
     last_event: u64,
-    /// The latest plan snapshot, as JSON, numbered from 1. One is kept, outside `history`, so
-    /// that plans never push progress out of the replay and a slow stream skips stale ones.
-    plan: Option<(u64, Arc<str>)>,
+    /// The latest plan snapshot, as JSON, if this run made one.
+    plan: Option<Arc<str>>,
+    /// The latest plan's number (plans of every run of the job count on from 1).
+    plan_no: u64,
     solution: Option<Arc<SolutionDto>>,
 }
 
-/// What an event stream has not sent yet.
+/// What the flusher has not written yet.
 #[derive(Debug, Default)]
-pub struct JobEvents {
+pub struct Pending {
     pub progress: Vec<(u64, ProgressDto)>,
-    /// The latest plan snapshot with its number, which tells a stream whether it sent it.
     pub plan: Option<(u64, Arc<str>)>,
-    /// Set once the job is final: the id of the `done` event and the final resource.
-    pub done: Option<(u64, JobView)>,
 }
 
 impl Job {
-    pub(crate) fn new(id: JobId, seq: u64, problem: Arc<Problem>) -> Job {
-        let (agents, tasks) = (problem.agents().len(), problem.tasks().len());
+    /// A run whose event ids follow `last_event` and plan numbers `last_plan` (those of a former
+    /// run of the same job, so that a stream's `Last-Event-ID` stays valid across runs).
+    pub(crate) fn new(
+        id: JobId,
+        agents: usize,
+        tasks: usize,
+        last_event: u64,
+        last_plan: u64,
+    ) -> Job {
         let span = tracing::info_span!(
             "job",
             %id,
@@ -77,24 +75,20 @@ impl Job {
         );
         Job {
             id,
-            created_at: OffsetDateTime::now_utc(),
             agents,
             tasks,
-            problem,
-            seq,
             stop: StopSignal::new(),
             span,
+            hand_back: AtomicBool::new(false),
             state: Mutex::new(State {
                 status: JobStatus::Queued,
-                started_at: None,
-                finished_at: None,
-                finished: None,
                 error: None,
                 cancel_requested: false,
                 history: VecDeque::new(),
                 curve: Vec::new(),
-                last_event: 0,
+                last_event,
                 plan: None,
+                plan_no: last_plan,
                 solution: None,
             }),
             version: watch::channel(0).0,
@@ -115,36 +109,22 @@ impl Job {
         self.state().status
     }
 
-    pub fn view(&self) -> JobView {
-        let s = self.state();
-        self.view_of(&s)
+    /// Why the run failed, if it did.
+    pub fn error(&self) -> Option<String> {
+        self.state().error.clone()
     }
 
-    fn view_of(&self, s: &State) -> JobView {
-        JobView {
-            id: self.id,
-            status: s.status,
-            created_at: self.created_at,
-            started_at: s.started_at,
-            finished_at: s.finished_at,
-            agents: self.agents,
-            tasks: self.tasks,
-            progress: s.history.back().map(|(_, p)| p.clone()),
-            error: s.error.clone(),
-        }
-    }
-
-    /// The solution, once the job has one (finished, or cancelled while running).
+    /// The solution, once the run has one (finished, or cancelled while running).
     pub fn solution(&self) -> Option<Arc<SolutionDto>> {
         self.state().solution.clone()
     }
 
-    /// A receiver that sees a change after every update of the job.
+    /// A receiver that sees a change after every update of the run.
     pub fn subscribe(&self) -> watch::Receiver<u64> {
         self.version.subscribe()
     }
 
-    /// Waits until the job is final.
+    /// Waits until the run is final.
     pub async fn finished(&self) {
         let mut rx = self.subscribe();
         loop {
@@ -158,39 +138,26 @@ impl Job {
         }
     }
 
-    /// The events after `last` (an event id a client saw), or, with no `last`, the latest
-    /// progress only; the latest plan; and `done` if the job is final.
-    pub fn events_after(&self, last: Option<u64>) -> JobEvents {
+    /// The progress after event `after` and the plan if its number is past `plans_after`.
+    pub(crate) fn pending(&self, after: u64, plans_after: u64) -> Pending {
         let s = self.state();
-        let progress = match last {
-            Some(last) => s
+        Pending {
+            progress: s
                 .history
                 .iter()
-                .filter(|(id, _)| *id > last)
+                .filter(|(id, _)| *id > after)
                 .cloned()
                 .collect(),
-            None => s.history.back().cloned().into_iter().collect(),
-        };
-        let done = s
-            .status
-            .is_final()
-            .then(|| (s.last_event + 1, self.view_of(&s)));
-        JobEvents {
-            progress,
-            plan: s.plan.clone(),
-            done,
+            plan: s
+                .plan
+                .clone()
+                .filter(|_| s.plan_no > plans_after)
+                .map(|p| (s.plan_no, p)),
         }
     }
 
-    /// Returns true if and only if the job finished at least `ttl` before `now`.
-    pub fn expired(&self, now: Instant, ttl: Duration) -> bool {
-        self.state()
-            .finished
-            .is_some_and(|f| now.saturating_duration_since(f) >= ttl)
-    }
-
-    /// Asks the job to stop. A queued job becomes `cancelled` at once (and returns true); a
-    /// running one stops at the solver's next check and becomes `cancelled` then.
+    /// Asks the run to stop and end `cancelled`: a queued one at once (and returns true), a
+    /// running one at the solver's next check.
     pub(crate) fn request_cancel(&self) -> bool {
         let was_queued = {
             let mut s = self.state();
@@ -200,7 +167,7 @@ impl Job {
             s.cancel_requested = true;
             self.stop.stop();
             if s.status == JobStatus::Queued {
-                Self::finish_locked(&mut s, JobStatus::Cancelled, None, None);
+                s.status = JobStatus::Cancelled;
                 true
             } else {
                 false
@@ -213,7 +180,17 @@ impl Job {
         was_queued
     }
 
-    /// Marks the job running; returns false if it was cancelled first (then it must not run).
+    /// Stops the run so that its job goes back to the queue with its best plan (at shutdown).
+    pub(crate) fn request_hand_back(&self) {
+        self.hand_back.store(true, Ordering::Relaxed);
+        self.stop.stop();
+    }
+
+    pub(crate) fn is_handed_back(&self) -> bool {
+        self.hand_back.load(Ordering::Relaxed)
+    }
+
+    /// Marks the run running; returns false if it was cancelled first (then it must not run).
     pub(crate) fn start(&self) -> bool {
         {
             let mut s = self.state();
@@ -221,7 +198,6 @@ impl Job {
                 return false;
             }
             s.status = JobStatus::Running;
-            s.started_at = Some(OffsetDateTime::now_utc());
         }
         self.bump();
         true
@@ -232,7 +208,7 @@ impl Job {
             let mut s = self.state();
             s.last_event += 1;
             let id = s.last_event;
-            if s.history.len() >= HISTORY {
+            if s.history.len() >= PENDING {
                 s.history.pop_front();
             }
             if s.curve.len() >= CURVE {
@@ -249,15 +225,15 @@ impl Job {
     }
 
     /// Replaces the latest plan. It is serialized here, on the solve's thread, once, rather
-    /// than by every stream on the async runtime: a large plan is megabytes of JSON.
+    /// than on the async runtime: a large plan is megabytes of JSON.
     pub(crate) fn set_plan(&self, plan: &PlanDto) {
         let json: Arc<str> = serde_json::to_string(plan)
             .expect("strings and numbers serialize")
             .into();
         {
             let mut s = self.state();
-            let number = s.plan.as_ref().map_or(1, |(n, _)| n + 1);
-            s.plan = Some((number, json));
+            s.plan_no += 1;
+            s.plan = Some(json);
         }
         self.bump();
     }
@@ -282,25 +258,14 @@ impl Job {
                 Ok(sol) => (Some(Arc::new(sol)), None),
                 Err(e) => (None, Some(e)),
             };
-            Self::finish_locked(&mut s, status, solution, error);
+            s.status = status;
+            s.solution = solution;
+            s.error = error;
             status
         };
         self.span.record("status", status.as_str());
         self.bump();
         status
-    }
-
-    fn finish_locked(
-        s: &mut State,
-        status: JobStatus,
-        solution: Option<Arc<SolutionDto>>,
-        error: Option<String>,
-    ) {
-        s.status = status;
-        s.finished_at = Some(OffsetDateTime::now_utc());
-        s.finished = Some(Instant::now());
-        s.solution = solution;
-        s.error = error;
     }
 }
 

@@ -1,19 +1,22 @@
-//! Jobs: solves run on a fixed pool of blocking worker threads, their state kept in memory.
+//! Jobs: a durable store (`store`) every endpoint reads, a dispatcher that claims queued jobs
+//! for this process's worker threads (`runner`), and the threads themselves (`pool`).
 //!
-//! `Jobs` is the handle the API holds: `submit` queues a validated problem (or refuses with
-//! `SubmitError::QueueFull`), `get`/`list` read the store, `cancel` stops a job, `shutdown`
-//! drains the pool. Each job publishes its progress through a `tokio::sync::watch` channel
-//! (a version number) and keeps a bounded history, so an event stream can replay from any
-//! event id still held, beside the latest snapshot of the plan. This module knows the solver and tokio, never axum.
+//! `Jobs` is the handle the API holds. `submit` writes a validated job to the store before its
+//! 202; any replica's dispatcher claims it when a worker and the memory budget allow, decodes
+//! it on the worker's thread, and a flusher task writes its progress, plan and outcome back,
+//! fenced by its lease. Synchronous solves (`POST /v1/solve`) skip the store: nothing about them
+//! outlives their request. This module knows the solver, sqlx and tokio, never axum.
 
+mod hub;
 mod job;
 mod observer;
 mod pool;
-mod store;
+mod runner;
+mod service;
+pub mod store;
 
 use std::fmt;
 use std::str::FromStr;
-use std::sync::Arc;
 use std::time::Duration;
 
 use serde::{Deserialize, Serialize};
@@ -25,8 +28,9 @@ use mtsp_solver::Problem;
 use mtsp_solver::Solution;
 use mtsp_solver::{Observer, StopSignal};
 
-pub use job::{Job, JobEvents};
-pub use pool::{Jobs, Page, SubmitError};
+pub use job::Job;
+pub use service::{Jobs, Page, Submission, SubmitError};
+pub use store::{Store, StoreError};
 
 /// A job's id: a random (v4) UUID.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
@@ -99,6 +103,9 @@ pub struct JobView {
     pub agents: usize,
     /// How many tasks the problem has.
     pub tasks: usize,
+    /// How many runs of the job have started: more than one after a crash or a shutdown sent
+    /// it back to the queue.
+    pub attempts: u32,
     /// The latest progress report, once the solve has sent one.
     pub progress: Option<ProgressDto>,
     /// Why the job failed, if it did.
@@ -108,10 +115,11 @@ pub struct JobView {
 /// The solve function the workers call: the real solver, or a stand-in in tests.
 pub type SolveFn = fn(&Problem, &Options, &mut dyn Observer, &StopSignal) -> Solution;
 
-/// How the pool runs.
+/// How the jobs run.
 #[derive(Clone, Debug)]
 pub struct Settings {
     pub workers: usize,
+    /// Queued jobs (across every replica) beyond which submissions get 429.
     pub queue_capacity: usize,
     /// How long a finished job is kept.
     pub ttl: Duration,
@@ -119,6 +127,16 @@ pub struct Settings {
     pub default_time_limit: Duration,
     /// The cap on every job's time limit.
     pub max_time_limit: Duration,
+    /// The caps a stored body is decoded under when it runs.
+    pub caps: crate::wire::Caps,
+    /// The bytes the solves running here may hold together: a job that would pass it waits in
+    /// the store (unless nothing runs, so that any accepted job can run).
+    pub memory_budget: u64,
+    /// Queued and running jobs one owner may have (0: no cap).
+    pub owner_max_active: usize,
+    /// How often an idle dispatcher and an event stream look at the store for changes made by
+    /// other replicas.
+    pub poll: Duration,
     pub solve: SolveFn,
 }
 
@@ -129,6 +147,44 @@ impl Settings {
             .unwrap_or(self.default_time_limit)
             .min(self.max_time_limit)
     }
+
+    /// The options a job runs with. A caller's time limit is a budget the improvement phase
+    /// may spend (capped by the server); without one, the job runs the passes only, cut off at
+    /// the server default.
+    pub fn resolve(&self, mut options: Options) -> Options {
+        match options.time_limit {
+            Some(asked) => options.time_limit = Some(self.time_limit(Some(asked))),
+            None => {
+                let default = self.time_limit(None);
+                options.stop_after = Some(options.stop_after.map_or(default, |s| s.min(default)));
+            }
+        }
+        options
+    }
+}
+
+/// The default memory budget of the running solves: 640 MiB, which leaves room for the
+/// process, requests and the store's cache inside the shipped Deployment's 1 GiB limit.
+pub const DEFAULT_MEMORY_BUDGET: u64 = 640 * 1024 * 1024;
+
+/// What a solve of `problem` from a body of `body_len` bytes is expected to hold at its peak:
+/// the body while it is decoded, the problem and the solver's working set per task and agent,
+/// and a distance table when the problem has one. The per-item figures are measured
+/// (BENCHMARKS.md, "Memory per task").
+pub fn expected_bytes(problem: &Problem, body_len: usize) -> u64 {
+    const PER_TASK: u64 = 700;
+    const PER_AGENT: u64 = 4096;
+    let (k, n) = (problem.agents().len() as u64, problem.tasks().len() as u64);
+    let nodes = problem.nodes() as u64;
+    let table = match problem.distance() {
+        mtsp_solver::Distance::Euclidean | mtsp_solver::Distance::Geographic => 0,
+        // A matrix, or the table an obstacle problem builds.
+        _ => nodes.saturating_mul(nodes).saturating_mul(8),
+    };
+    (body_len as u64)
+        .saturating_add(n.saturating_mul(PER_TASK))
+        .saturating_add(k.saturating_mul(PER_AGENT))
+        .saturating_add(table)
 }
 
 impl Default for Settings {
@@ -139,16 +195,13 @@ impl Default for Settings {
             ttl: Duration::from_secs(3600),
             default_time_limit: Duration::from_secs(30),
             max_time_limit: Duration::from_secs(600),
+            caps: crate::wire::Caps::default(),
+            memory_budget: DEFAULT_MEMORY_BUDGET,
+            owner_max_active: 0,
+            poll: Duration::from_millis(250),
             solve: mtsp_solver::solve,
         }
     }
-}
-
-/// A job handed to the pool: the record and its input.
-pub(crate) struct Work {
-    pub job: Arc<Job>,
-    pub problem: Arc<Problem>,
-    pub options: Options,
 }
 
 #[cfg(test)]

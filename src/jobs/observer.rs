@@ -5,8 +5,8 @@ use std::time::{Duration, Instant};
 
 use super::Job;
 use crate::wire::{PlanDto, ProgressDto};
-use mtsp_solver::Route;
 use mtsp_solver::{Control, Observer, Phase, Progress};
+use mtsp_solver::{Problem, Route};
 
 /// The shortest time between two plan snapshots: a map redrawn twice a second looks live.
 const PLAN_EVERY: Duration = Duration::from_millis(500);
@@ -18,15 +18,17 @@ const PLAN_COST_FACTOR: u32 = 20;
 
 pub(crate) struct JobObserver<'a> {
     job: &'a Job,
+    problem: &'a Problem,
     /// The phase of the latest report, which the next plan belongs to.
     phase: Option<Phase>,
     pace: Pace,
 }
 
 impl<'a> JobObserver<'a> {
-    pub fn new(job: &'a Job) -> JobObserver<'a> {
+    pub fn new(job: &'a Job, problem: &'a Problem) -> JobObserver<'a> {
         JobObserver {
             job,
+            problem,
             phase: None,
             pace: Pace::new(Instant::now()),
         }
@@ -48,8 +50,7 @@ impl Observer for JobObserver<'_> {
         if !last && !self.pace.due(start) {
             return;
         }
-        self.job
-            .set_plan(&PlanDto::new(&self.job.problem, &routes()));
+        self.job.set_plan(&PlanDto::new(self.problem, &routes()));
         self.pace.took(start, Instant::now());
     }
 }

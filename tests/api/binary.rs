@@ -66,6 +66,7 @@ async fn logs_to_a_pipe_carry_no_colour_codes() {
     let mut child = Command::new(env!("CARGO_BIN_EXE_mtsp"))
         .args(["serve", "--listen", "127.0.0.1:0", "--workers", "1"])
         .env("RUST_LOG", "info")
+        .env("MTSP_DATABASE_URL", "sqlite::memory:")
         .env_remove("NO_COLOR")
         .stdout(Stdio::null())
         .stderr(Stdio::piped())

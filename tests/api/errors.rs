@@ -184,7 +184,7 @@ async fn every_bad_body_gets_its_status_and_pointer() {
             }
         }
     }
-    assert!(app.jobs.all().is_empty(), "no bad input became a job");
+    assert!(app.job_count().await == 0, "no bad input became a job");
 }
 
 #[tokio::test]

@@ -30,12 +30,13 @@ pub async fn spawn_app() -> TestApp {
 pub async fn spawn_with(adjust: impl FnOnce(&mut Config)) -> TestApp {
     let mut config = Config {
         workers: Some(2),
+        database_url: "sqlite::memory:".into(),
         ..Config::default()
     };
     adjust(&mut config);
     let listener = TcpListener::bind("127.0.0.1:0").await.expect("bind port 0");
     let addr = listener.local_addr().unwrap();
-    let server = Server::new(config);
+    let server = Server::new(config).await.expect("the server starts");
     let jobs = server.jobs();
     let (tx, rx) = tokio::sync::oneshot::channel::<()>();
     let handle = tokio::spawn(server.run(listener, async {
@@ -99,6 +100,19 @@ impl TestApp {
     /// DELETEs a path of the server.
     pub async fn delete(&self, path: &str) -> reqwest::Response {
         self.client.delete(self.url(path)).send().await.unwrap()
+    }
+
+    /// How many jobs the list shows (up to 100).
+    pub async fn job_count(&self) -> usize {
+        let res = self.get("/v1/jobs?limit=100").await;
+        assert_eq!(res.status(), 200);
+        let list: Value = res.json().await.unwrap();
+        list["jobs"].as_array().unwrap().len()
+    }
+
+    /// Queued jobs in the store.
+    pub async fn queued(&self) -> u64 {
+        self.jobs.store().counts().await.unwrap().0
     }
 
     pub async fn job(&self, id: &str) -> JobView {

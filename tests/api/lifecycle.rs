@@ -220,7 +220,7 @@ async fn deleting_a_running_job_stops_it_and_removes_it_everywhere() {
     assert!(res.bytes().await.unwrap().is_empty());
     assert_gone(&app, &id).await;
     let stopped = Instant::now();
-    while app.jobs.running() > 0 {
+    while app.jobs.running_here() > 0 {
         assert!(
             stopped.elapsed() < Duration::from_secs(5),
             "the solve goes on"
@@ -241,7 +241,7 @@ async fn deleting_a_finished_or_queued_job_removes_it() {
         assert_eq!(app.delete(&format!("/v1/jobs/{id}")).await.status(), 204);
         assert_gone(&app, id).await;
     }
-    assert_eq!(app.jobs.queue_depth(), 0, "the queued one left the queue");
+    assert_eq!(app.queued().await, 0, "the queued one left the queue");
     assert_eq!(app.job(&long).await.status, JobStatus::Running);
 }
 
@@ -305,9 +305,9 @@ async fn readiness_answers_at_once_with_every_worker_busy_and_the_queue_full() {
         assert_eq!(res.status(), 200, "{:?}", res.text().await);
         assert!(took < Duration::from_secs(1), "answered after {took:?}");
     }
-    assert_eq!(app.jobs.queue_depth(), 1, "readiness took no queue slot");
-    assert_eq!(app.jobs.running(), 1);
-    assert_eq!(app.jobs.all().len(), 2, "readiness stored no job");
+    assert_eq!(app.queued().await, 1, "readiness took no queue slot");
+    assert_eq!(app.jobs.running_here(), 1);
+    assert_eq!(app.job_count().await, 2, "readiness stored no job");
     assert_eq!(
         app.post_json("/v1/jobs", &small).await.status(),
         429,
@@ -341,7 +341,7 @@ async fn finished_jobs_expire_after_their_ttl() {
         let res = app.get(&format!("/v1/jobs/{id}{path}")).await;
         assert_eq!(res.status(), 404, "{path}");
     }
-    assert!(app.jobs.all().is_empty(), "the sweeper removed it");
+    assert!(app.job_count().await == 0, "the sweeper removed it");
 }
 
 #[tokio::test]
@@ -350,6 +350,10 @@ async fn jobs_are_listed_newest_first_a_page_at_a_time() {
     let mut ids = Vec::new();
     for i in 0..5 {
         ids.push(app.submit(&body(&problem(2, 5, i), json!({}))).await);
+    }
+    // Settled, so that two reads of a page compare equal.
+    for id in &ids {
+        app.wait_final(id).await;
     }
     ids.reverse();
     let mut seen = Vec::new();
@@ -407,7 +411,7 @@ async fn a_small_problem_solves_synchronously_and_a_big_one_is_sent_to_jobs() {
     assert_eq!(res.status(), 200);
     let solution: mtsp::wire::SolutionDto = res.json().await.unwrap();
     assert_valid(&p, &solution);
-    assert!(app.jobs.all().is_empty(), "sync solves are not listed");
+    assert!(app.job_count().await == 0, "sync solves are not listed");
 
     let res = app
         .post_json("/v1/solve", &body(&problem(3, 51, 5), json!({})))
@@ -458,7 +462,7 @@ async fn a_graceful_shutdown_cancels_running_jobs_and_ends_their_streams() {
         .expect("the server stops");
     let events = reader.await.unwrap();
     assert_eq!(events.done.unwrap().1.status, JobStatus::Cancelled);
-    assert_eq!(jobs.running(), 0);
+    assert_eq!(jobs.running_here(), 0);
 }
 
 #[tokio::test]

@@ -61,7 +61,7 @@ async fn enclosed_and_buried_tasks_are_422s_naming_them() {
         pointers(&app, &flat).await,
         ["/distance/polygons/1", "/distance/resolution"]
     );
-    assert!(app.jobs.all().is_empty());
+    assert!(app.job_count().await == 0);
 }
 
 #[tokio::test]

@@ -68,8 +68,11 @@ fn every_route_is_in_the_spec_and_every_spec_path_is_a_route() {
 async fn every_route_in_the_table_is_served_by_the_router() {
     let server = Server::new(Config {
         workers: Some(1),
+        database_url: "sqlite::memory:".into(),
         ..Config::default()
-    });
+    })
+    .await
+    .unwrap();
     let router = server.router();
     for (method, path) in ROUTES {
         let path = path.replace("{id}", "0b9e4c9e-7d5a-4a4e-9a53-2f0f1b2c3d4e");

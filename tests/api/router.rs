@@ -11,8 +11,11 @@ use tower::ServiceExt;
 async fn call(req: Request<Body>) -> (StatusCode, String, Value) {
     let server = Server::new(Config {
         workers: Some(1),
+        database_url: "sqlite::memory:".into(),
         ..Config::default()
-    });
+    })
+    .await
+    .unwrap();
     let jobs = server.jobs();
     let res = server.router().oneshot(req).await.unwrap();
     jobs.abort();
@@ -77,8 +80,11 @@ async fn an_unknown_route_is_404_and_a_wrong_method_405() {
 async fn every_response_carries_a_request_id() {
     let server = Server::new(Config {
         workers: Some(1),
+        database_url: "sqlite::memory:".into(),
         ..Config::default()
-    });
+    })
+    .await
+    .unwrap();
     let res = server
         .router()
         .oneshot(Request::get("/healthz").body(Body::empty()).unwrap())
@@ -111,8 +117,11 @@ fn readiness_calls_are_not_counted_as_jobs() {
         runtime.block_on(async {
             let server = Server::new(Config {
                 workers: Some(1),
+                database_url: "sqlite::memory:".into(),
                 ..Config::default()
-            });
+            })
+            .await
+            .unwrap();
             for _ in 0..3 {
                 let req = Request::get("/readyz").body(Body::empty()).unwrap();
                 let res = server.router().oneshot(req).await.unwrap();

@@ -22,6 +22,7 @@ async fn sigterm_while_a_job_runs_ends_its_stream_and_exits_cleanly() {
             "1",
         ])
         .env("RUST_LOG", "warn")
+        .env("MTSP_DATABASE_URL", "sqlite::memory:")
         .stdout(Stdio::piped())
         .stderr(Stdio::null())
         .spawn()
