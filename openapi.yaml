@@ -65,7 +65,8 @@ paths:
           schema:
             type: string
             minLength: 1
-            maxLength: 257
+            maxLength: 255
+            pattern: '^[\x21-\x7E]([\x20-\x7E]*[\x21-\x7E])?$'
           example: '"order-4711-plan-1"'
       requestBody:
         required: true
@@ -122,9 +123,54 @@ paths:
         '415':
           $ref: '#/components/responses/UnsupportedMediaType'
         '422':
-          $ref: '#/components/responses/InvalidProblem'
+          description: >-
+            The body is JSON but not a valid problem (`errors` names each field at fault), or
+            the `Idempotency-Key` was sent before with another body.
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/ProblemDetails'
+              examples:
+                invalid:
+                  value:
+                    type: urn:mtsp:problem:invalid-problem
+                    title: Unprocessable Entity
+                    status: 422
+                    detail: 'the body is JSON but not a valid problem: 1 error'
+                    errors:
+                      - pointer: /tasks/17/location
+                        message: expected [x, y]
+                keyReused:
+                  value:
+                    type: urn:mtsp:problem:idempotency-key-reused
+                    title: Unprocessable Entity
+                    status: 422
+                    detail: 'the Idempotency-Key header "order-4711-plan-1" was sent before with another body; use a new key for a new job'
         '429':
-          $ref: '#/components/responses/QueueFull'
+          description: >-
+            The queue is full (across replicas), or this API key has `MTSP_KEY_MAX_ACTIVE`
+            queued and running jobs; retry after `Retry-After` seconds.
+          headers:
+            Retry-After:
+              schema:
+                type: integer
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/ProblemDetails'
+              examples:
+                queueFull:
+                  value:
+                    type: urn:mtsp:problem:queue-full
+                    title: Too Many Requests
+                    status: 429
+                    detail: the job queue is full; retry in 33 s
+                keyBusy:
+                  value:
+                    type: urn:mtsp:problem:too-many-active-jobs
+                    title: Too Many Requests
+                    status: 429
+                    detail: this API key has as many active jobs as it may have; retry when one finishes
         '503':
           $ref: '#/components/responses/Unavailable'
         default:

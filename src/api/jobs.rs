@@ -84,8 +84,8 @@ pub async fn problem_of(state: &AppState, job: &JobView) -> Result<mtsp_solver::
     Ok(problem)
 }
 
-/// The `Idempotency-Key` header: an RFC 8941 string (`"…"`) or a bare token, up to 255
-/// printable ASCII characters.
+/// The `Idempotency-Key` header: up to 255 printable ASCII characters, bare or as an RFC 8941
+/// string (`"…"`, whose quotes are not part of the key).
 fn idempotency_key(headers: &HeaderMap) -> Result<Option<String>, ApiError> {
     let Some(value) = headers.get("idempotency-key") else {
         return Ok(None);
@@ -95,20 +95,18 @@ fn idempotency_key(headers: &HeaderMap) -> Result<Option<String>, ApiError> {
         .to_str()
         .map_err(|_| bad("must be printable ASCII"))?
         .trim();
-    let key = match text.strip_prefix('"') {
-        Some(rest) => rest
-            .strip_suffix('"')
-            .ok_or_else(|| bad("opens a quoted string it does not close"))?,
+    if text.len() > MAX_KEY_LEN {
+        return Err(bad(&format!("is longer than {MAX_KEY_LEN} characters")));
+    }
+    if !text.bytes().all(|b| (0x20..0x7f).contains(&b)) {
+        return Err(bad("must be printable ASCII"));
+    }
+    let key = match text.strip_prefix('"').and_then(|t| t.strip_suffix('"')) {
+        Some(inner) => inner,
         None => text,
     };
     if key.is_empty() {
         return Err(bad("is empty"));
-    }
-    if key.len() > MAX_KEY_LEN {
-        return Err(bad(&format!("is longer than {MAX_KEY_LEN} characters")));
-    }
-    if !key.bytes().all(|b| (0x20..0x7f).contains(&b)) {
-        return Err(bad("must be printable ASCII"));
     }
     Ok(Some(key.to_string()))
 }
