@@ -14,6 +14,11 @@ info:
     message says what was expected and what was found. `mtsp solve FILE` reads a JSON problem
     with the same rules and reports the same pointers and messages.
 
+    A server started with `--api-keys-file` asks every `/v1` operation for
+    `Authorization: Bearer KEY` (the `bearerKey` scheme) and answers 401 without a key it
+    knows; `/healthz`, `/readyz`, `/metrics`, `/openapi.yaml`, `/` and `/favicon.svg` stay
+    open. Without keys the service is open, as the empty security requirement says.
+
     A body that this document's JSON Schema accepts can still be refused with 422, for rules
     that relate one value to others, which JSON Schema cannot express:
 
@@ -64,6 +69,9 @@ paths:
                 $ref: '#/components/examples/ObstacleProblem'
               integerIds:
                 $ref: '#/components/examples/IntegerIdProblem'
+      security:
+        - bearerKey: []
+        - {}
       responses:
         '202':
           description: Accepted; the job is queued.
@@ -81,6 +89,8 @@ paths:
                   $ref: '#/components/examples/QueuedJob'
         '400':
           $ref: '#/components/responses/MalformedJson'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
         '413':
           $ref: '#/components/responses/TooLarge'
         '415':
@@ -112,6 +122,9 @@ paths:
           schema:
             type: string
             pattern: '^[0-9]{0,19}$'
+      security:
+        - bearerKey: []
+        - {}
       responses:
         '200':
           description: One page of jobs.
@@ -124,6 +137,8 @@ paths:
                   $ref: '#/components/examples/JobPage'
         '400':
           $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
         default:
           $ref: '#/components/responses/Error'
   /v1/jobs/{id}:
@@ -133,6 +148,9 @@ paths:
       tags: [jobs]
       operationId: getJob
       summary: A job's status and latest progress.
+      security:
+        - bearerKey: []
+        - {}
       responses:
         '200':
           description: The job.
@@ -143,6 +161,8 @@ paths:
               examples:
                 succeededJob:
                   $ref: '#/components/examples/SucceededJob'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
         '404':
           $ref: '#/components/responses/NotFound'
         default:
@@ -158,9 +178,14 @@ paths:
         the pictures, `/cancel`, `DELETE`) and the list no longer shows it; an event stream
         already open gets its `done` event and ends. To stop a job and keep its best-so-far,
         cancel it instead.
+      security:
+        - bearerKey: []
+        - {}
       responses:
         '204':
           description: The job is gone.
+        '401':
+          $ref: '#/components/responses/Unauthorized'
         '404':
           $ref: '#/components/responses/NotFound'
         default:
@@ -181,6 +206,9 @@ paths:
         The answer waits up to 2 s for a running job to stop: 200 with the job once it is
         final (also when it already was), 202 with the job while it is still stopping (poll
         `GET /v1/jobs/{id}` or follow `/events` for the end).
+      security:
+        - bearerKey: []
+        - {}
       responses:
         '200':
           description: The job, final.
@@ -200,6 +228,8 @@ paths:
               examples:
                 stoppingJob:
                   $ref: '#/components/examples/StoppingJob'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
         '404':
           $ref: '#/components/responses/NotFound'
         default:
@@ -231,6 +261,9 @@ paths:
           description: The id of the last event seen.
           schema:
             type: string
+      security:
+        - bearerKey: []
+        - {}
       responses:
         '200':
           description: The event stream.
@@ -264,6 +297,8 @@ paths:
                 event: done
                 id: 2
                 data: {"id":"0b9e4c9e-7d5a-4a4e-9a53-2f0f1b2c3d4e","status":"succeeded", ...}
+        '401':
+          $ref: '#/components/responses/Unauthorized'
         '404':
           $ref: '#/components/responses/NotFound'
         default:
@@ -289,6 +324,9 @@ paths:
             type: string
             enum: [json, geojson]
             default: json
+      security:
+        - bearerKey: []
+        - {}
       responses:
         '200':
           description: The solution.
@@ -327,6 +365,8 @@ paths:
                 properties: {max_cost: 5.89, total_cost: 5.89, stop_reason: converged}
         '400':
           $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
         '404':
           $ref: '#/components/responses/NotFound'
         '409':
@@ -357,6 +397,9 @@ paths:
         equirectangular projection (longitudes scaled by the cosine of the mean latitude).
         Large plans drop the labels and thin the strokes; coordinates are rounded to a tenth
         of a pixel. Like `/solution`, 409 while the job has no solution.
+      security:
+        - bearerKey: []
+        - {}
       responses:
         '200':
           description: An SVG document.
@@ -371,6 +414,8 @@ paths:
                 <g class="depots"><path class="depot" data-agent="uav-1" fill="#b81e1e" d="M20,971.3 l7.8,13 h-15.6 z"/></g>
                 <text class="caption" x="20" y="1016">max_cost 5.89 (thick: uav-1) · total_cost 5.89 · stop_reason converged · 1 agents, 2 tasks</text>
                 </svg>
+        '401':
+          $ref: '#/components/responses/Unauthorized'
         '404':
           $ref: '#/components/responses/NotFound'
         '409':
@@ -400,6 +445,9 @@ paths:
         dashed line where each phase begins. It answers at any status: a queued job's chart is
         empty, a running job's shows the curve so far. A job keeps all its reports up to 1024;
         past that every other one is dropped, so the curve still spans the whole run.
+      security:
+        - bearerKey: []
+        - {}
       responses:
         '200':
           description: An SVG document.
@@ -413,6 +461,8 @@ paths:
                 <g class="points"><circle class="point" data-phase="search" data-pass="1" cx="90.1" cy="57.4" r="2.6"/><circle class="point" data-phase="search" data-pass="2" cx="412.3" cy="210.2" r="2.6"/></g></g>
                 <g class="panel" data-series="total_cost">...</g>
                 </svg>
+        '401':
+          $ref: '#/components/responses/Unauthorized'
         '404':
           $ref: '#/components/responses/NotFound'
         default:
@@ -437,6 +487,9 @@ paths:
                 $ref: '#/components/examples/SmallProblem'
               integerIds:
                 $ref: '#/components/examples/IntegerIdProblem'
+      security:
+        - bearerKey: []
+        - {}
       responses:
         '200':
           description: The solution.
@@ -449,6 +502,8 @@ paths:
                   $ref: '#/components/examples/Solution'
         '400':
           $ref: '#/components/responses/MalformedJson'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
         '408':
           $ref: '#/components/responses/Timeout'
         '413':
@@ -577,6 +632,16 @@ paths:
         default:
           $ref: '#/components/responses/Error'
 components:
+  securitySchemes:
+    bearerKey:
+      type: http
+      scheme: bearer
+      description: |
+        An API key, as `Authorization: Bearer KEY`. Needed on every `/v1` operation when the
+        server runs with `--api-keys-file` (`MTSP_API_KEYS_FILE`); without one the service is
+        open and every caller is the same anonymous owner, which is why each operation also
+        lists the empty requirement `{}`. `mtsp keys new NAME` makes a key and the line for
+        the keys file. The key is read from this header only, never from the query.
   parameters:
     JobId:
       name: id
@@ -1014,6 +1079,25 @@ components:
           items:
             $ref: '#/components/schemas/FieldProblem'
   responses:
+    Unauthorized:
+      description: |
+        The server runs with API keys and the request has none (`WWW-Authenticate: Bearer
+        realm="mtsp"`), or one it does not know (`..., error="invalid_token"`).
+      headers:
+        WWW-Authenticate:
+          description: The bearer challenge (RFC 6750).
+          schema:
+            type: string
+          example: Bearer realm="mtsp", error="invalid_token"
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/ProblemDetails'
+          example:
+            type: urn:mtsp:problem:unauthorized
+            title: Unauthorized
+            status: 401
+            detail: the API key is not one this service knows
     Error:
       description: An error.
       content:

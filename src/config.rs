@@ -8,6 +8,8 @@ use std::time::Duration;
 
 use clap::{Args, ValueEnum};
 
+use crate::auth::ApiKeys;
+
 pub const DEFAULT_LISTEN: &str = "127.0.0.1:8080";
 pub const DEFAULT_QUEUE_CAPACITY: usize = 64;
 pub const DEFAULT_JOB_TTL_S: u64 = 3600;
@@ -23,6 +25,8 @@ pub const DEFAULT_REQUEST_TIMEOUT_S: u64 = 60;
 pub const DEFAULT_SSE_KEEP_ALIVE_S: u64 = 15;
 /// 128 MiB: the distance table of 4096 nodes.
 pub const DEFAULT_MAX_TABLE_BYTES: u64 = mtsp_solver::metric::obstacles::DEFAULT_MAX_TABLE_BYTES;
+/// No cap: one owner may fill the whole queue, as every caller could before there were keys.
+pub const DEFAULT_KEY_MAX_ACTIVE: usize = 0;
 
 /// How log lines are written (to standard error).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum)]
@@ -81,6 +85,19 @@ pub struct Config {
     /// (422 naming `/distance` beyond).
     #[arg(long, env = "MTSP_MAX_TABLE_BYTES", default_value_t = DEFAULT_MAX_TABLE_BYTES)]
     pub max_table_bytes: u64,
+    /// The API keys file: `name:sha256-hex-of-key` lines (`mtsp keys new NAME` makes one),
+    /// `#` comments and blank lines. With it every `/v1` route needs `Authorization: Bearer
+    /// KEY`; without it the service is open. Read once at start; a bad line stops the start.
+    #[arg(
+        long = "api-keys-file",
+        env = "MTSP_API_KEYS_FILE",
+        value_name = "FILE",
+        value_parser = read_api_keys
+    )]
+    pub api_keys: Option<ApiKeys>,
+    /// The most queued + running jobs one API key may have (429 beyond); 0 means no cap.
+    #[arg(long, env = "MTSP_KEY_MAX_ACTIVE", default_value_t = DEFAULT_KEY_MAX_ACTIVE)]
+    pub key_max_active: usize,
     /// `text` or `json`.
     #[arg(long, env = "MTSP_LOG_FORMAT", value_enum, default_value_t = LogFormat::Text)]
     pub log_format: LogFormat,
@@ -103,6 +120,8 @@ impl Default for Config {
             request_timeout_s: DEFAULT_REQUEST_TIMEOUT_S,
             sse_keep_alive_s: DEFAULT_SSE_KEEP_ALIVE_S,
             max_table_bytes: DEFAULT_MAX_TABLE_BYTES,
+            api_keys: None,
+            key_max_active: DEFAULT_KEY_MAX_ACTIVE,
             log_format: LogFormat::Text,
         }
     }
@@ -146,6 +165,20 @@ impl Config {
     }
 }
 
+/// The keys file is read while the flags are parsed, so a bad file stops `mtsp serve` before
+/// anything starts, with clap's usage error naming the file and line. An empty name is refused
+/// too rather than taken as "no keys": a setting meant to lock the service must not open it.
+fn read_api_keys(path: &str) -> Result<ApiKeys, String> {
+    if path.is_empty() {
+        return Err(
+            "the API keys file's name is empty (for an open service, leave \
+                    MTSP_API_KEYS_FILE unset)"
+                .into(),
+        );
+    }
+    ApiKeys::load(std::path::Path::new(path)).map_err(|e| e.to_string())
+}
+
 /// Seconds as a duration; nonsense (negative, NaN) becomes a millisecond, huge values a year.
 fn secs(s: f64) -> Duration {
     if s.is_finite() && s > 0.0 {
@@ -172,6 +205,33 @@ mod tests {
         assert_eq!(cli.config.listen.port(), 9000);
         assert_eq!(cli.config.workers(), 3);
         assert_eq!(cli.config.queue_capacity, DEFAULT_QUEUE_CAPACITY);
+    }
+
+    #[test]
+    fn the_keys_file_is_read_with_the_flags_and_a_bad_or_empty_one_is_a_usage_error() {
+        let dir = std::env::temp_dir().join(format!("mtsp-config-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let good = dir.join("keys");
+        std::fs::write(&good, format!("ci:{}\n", "0a".repeat(32))).unwrap();
+        let cli = Cli::try_parse_from(["mtsp", "--api-keys-file", good.to_str().unwrap()]).unwrap();
+        assert_eq!(cli.config.api_keys.map(|k| k.len()), Some(1));
+        assert!(Cli::parse_from(["mtsp"]).config.api_keys.is_none());
+        let bad = dir.join("bad-keys");
+        std::fs::write(&bad, "ci\n").unwrap();
+        let e = Cli::try_parse_from(["mtsp", "--api-keys-file", bad.to_str().unwrap()])
+            .err()
+            .expect("refused");
+        assert!(
+            e.to_string().contains(&format!("{} line 1", bad.display())),
+            "{e}"
+        );
+        let e = Cli::try_parse_from(["mtsp", "--api-keys-file", ""])
+            .err()
+            .expect("refused");
+        assert!(
+            e.to_string().contains("leave MTSP_API_KEYS_FILE unset"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -26,6 +26,11 @@ enum Command {
     Bench(BenchArgs),
     /// Run the HTTP service (every flag also reads an MTSP_* environment variable).
     Serve(Config),
+    /// Manage API keys for `serve --api-keys-file`.
+    Keys {
+        #[command(subcommand)]
+        command: KeysCommand,
+    },
     /// GET the server's /healthz (or a URL) and exit 0 if and only if it answers 200 (for
     /// container health checks).
     Healthcheck {
@@ -42,6 +47,16 @@ enum Command {
     },
 }
 
+#[derive(Subcommand)]
+enum KeysCommand {
+    /// Print a fresh random key (once: only its hash is kept) and the keys-file line that
+    /// admits it as NAME: first line the key, second line the line.
+    New {
+        /// The key's name, which owns the jobs the key makes (letters, digits, '.', '_', '-').
+        name: String,
+    },
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -49,6 +64,9 @@ fn main() -> ExitCode {
         Command::Gen(args) => gen_command(args),
         Command::Bench(args) => bench_command(args).map_err(mtsp::cli::CliError::Usage),
         Command::Serve(config) => return serve(config),
+        Command::Keys {
+            command: KeysCommand::New { name },
+        } => return new_key(&name),
         Command::Healthcheck {
             url,
             listen,
@@ -70,6 +88,26 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("mtsp: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// `mtsp keys new NAME`: the key and its line on standard output, what to do with them on
+/// standard error, so `mtsp keys new ci > ci.txt` keeps exactly the two lines.
+fn new_key(name: &str) -> ExitCode {
+    match mtsp::auth::new_key(name) {
+        Ok(new) => {
+            println!("{}\n{}", new.key, new.line);
+            eprintln!(
+                "mtsp keys: the first line is the key, shown only now: give it to the client \
+                 (Authorization: Bearer KEY). Add the second line to the file that \
+                 --api-keys-file / MTSP_API_KEYS_FILE names, then restart mtsp serve."
+            );
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("mtsp keys new: {e}");
             ExitCode::FAILURE
         }
     }

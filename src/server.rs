@@ -132,5 +132,6 @@ pub async fn serve(config: Config) -> std::io::Result<()> {
         queue_capacity = config.queue_capacity,
         "listening"
     );
+    crate::auth::log_access(config.api_keys.as_ref(), addr);
     Server::new(config).run(listener, shutdown_signal()).await
 }

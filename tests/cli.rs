@@ -102,3 +102,59 @@ fn malformed_json_is_reported_as_such() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("malformed JSON"), "{err}");
 }
+
+#[test]
+fn keys_new_prints_a_fresh_key_and_the_line_with_its_sha256() {
+    let run = || {
+        let out = Command::new(env!("CARGO_BIN_EXE_mtsp"))
+            .args(["keys", "new", "x"])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let stdout = String::from_utf8(out.stdout).unwrap();
+        let lines: Vec<String> = stdout.lines().map(str::to_string).collect();
+        assert_eq!(lines.len(), 2, "{stdout}");
+        (lines[0].clone(), lines[1].clone())
+    };
+    let (key, line) = run();
+    assert!(key.starts_with("mtsp_") && key.len() == 5 + 64, "{key}");
+    use sha2::Digest;
+    let hash = hex::encode(sha2::Sha256::digest(key.as_bytes()));
+    assert_eq!(line, format!("x:{hash}"));
+    assert_ne!(run().0, key, "each run draws a new key");
+    let out = Command::new(env!("CARGO_BIN_EXE_mtsp"))
+        .args(["keys", "new", "a:b"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(out.stdout.is_empty(), "no key for a bad name");
+}
+
+#[test]
+fn serve_refuses_a_malformed_keys_file_naming_the_file_and_line() {
+    let dir = std::env::temp_dir().join(format!("mtsp-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("bad-keys");
+    std::fs::write(
+        &path,
+        format!("# keys\nci:{}\nops:not-a-hash\n", "0f".repeat(32)),
+    )
+    .unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_mtsp"))
+        .args(["serve", "--listen", "127.0.0.1:0", "--api-keys-file"])
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(out.stdout.is_empty(), "it never listened");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains(&format!("{} line 3: ", path.display())),
+        "{err}"
+    );
+    assert!(err.contains("\"ops\""), "{err}");
+}

@@ -46,6 +46,14 @@ pub enum ApiError {
     /// Well-formed JSON that is not a valid problem (422).
     #[error("the problem is invalid")]
     Invalid(Vec<FieldProblem>),
+    /// No API key, or one the service does not know (401 with `WWW-Authenticate`).
+    #[error("{detail}")]
+    Unauthorized {
+        detail: String,
+        /// A key was presented but is not one of the keys file's (RFC 6750's
+        /// `error="invalid_token"`), rather than none at all.
+        invalid_token: bool,
+    },
     #[error("{0}")]
     NotFound(String),
     #[error("method not allowed")]
@@ -94,6 +102,7 @@ impl ApiError {
         match self {
             ApiError::MalformedJson(_) | ApiError::BadRequest(_) => StatusCode::BAD_REQUEST,
             ApiError::Invalid(_) => StatusCode::UNPROCESSABLE_ENTITY,
+            ApiError::Unauthorized { .. } => StatusCode::UNAUTHORIZED,
             ApiError::NotFound(_) => StatusCode::NOT_FOUND,
             ApiError::MethodNotAllowed => StatusCode::METHOD_NOT_ALLOWED,
             ApiError::Timeout => StatusCode::REQUEST_TIMEOUT,
@@ -113,6 +122,7 @@ impl ApiError {
             ApiError::MalformedJson(_) => "malformed-json",
             ApiError::BadRequest(_) => "bad-request",
             ApiError::Invalid(_) => "invalid-problem",
+            ApiError::Unauthorized { .. } => "unauthorized",
             ApiError::NotFound(_) => "not-found",
             ApiError::MethodNotAllowed => "method-not-allowed",
             ApiError::Timeout => "timeout",
@@ -169,6 +179,18 @@ impl IntoResponse for ApiError {
             .insert(header::CONTENT_TYPE, HeaderValue::from_static(PROBLEM_JSON));
         if let ApiError::Internal(cause) = self {
             res.extensions_mut().insert(InternalCause(cause));
+            return res;
+        }
+        if let ApiError::Unauthorized { invalid_token, .. } = self {
+            let challenge = if invalid_token {
+                r#"Bearer realm="mtsp", error="invalid_token""#
+            } else {
+                r#"Bearer realm="mtsp""#
+            };
+            res.headers_mut().insert(
+                header::WWW_AUTHENTICATE,
+                HeaderValue::from_static(challenge),
+            );
             return res;
         }
         if let ApiError::QueueFull { retry_after_s } = self {

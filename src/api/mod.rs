@@ -3,6 +3,7 @@
 //! Handlers are thin: the body extractor yields a validated problem, `jobs` runs it, and every
 //! failure is an `ApiError` answered as problem JSON.
 
+pub mod auth;
 pub mod error;
 pub mod events;
 pub mod extract;
@@ -27,6 +28,7 @@ use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetReques
 use tower_http::timeout::TimeoutLayer;
 use tower_http::trace::TraceLayer;
 
+use crate::auth::ApiKeys;
 use crate::config::Config;
 use crate::jobs::Jobs;
 
@@ -63,6 +65,8 @@ pub struct Limits {
     pub request_timeout: Duration,
     /// How often an idle event stream gets a keep-alive comment.
     pub keep_alive: Duration,
+    /// Who may call the `/v1` routes: `None` is everyone (as the anonymous owner).
+    pub api_keys: Option<ApiKeys>,
 }
 
 impl Limits {
@@ -76,6 +80,7 @@ impl Limits {
             sync_time_limit: c.sync_time_limit(),
             request_timeout: c.request_timeout(),
             keep_alive: Duration::from_secs(c.sse_keep_alive_s.max(1)),
+            api_keys: c.api_keys.clone(),
         }
     }
 
@@ -96,11 +101,13 @@ pub struct AppState {
     pub limits: Arc<Limits>,
 }
 
-/// The application: routes, the problem-JSON rewrite of bare errors, metrics, compression,
-/// body limit, timeouts (not on the event stream), tracing and request ids.
+/// The application: routes, the API key check on every `/v1` route, the problem-JSON rewrite
+/// of bare errors, metrics, compression, body limit, timeouts (not on the event stream),
+/// tracing and request ids.
 pub fn router(state: AppState) -> Router {
     let limits = state.limits.clone();
-    let timed = Router::new()
+    let keyed = || middleware::from_fn_with_state(limits.api_keys.clone(), auth::require_key);
+    let v1 = Router::new()
         .route("/v1/jobs", post(jobs::create).get(jobs::list))
         .route("/v1/jobs/{id}", get(jobs::show).delete(jobs::delete))
         .route("/v1/jobs/{id}/cancel", post(jobs::cancel))
@@ -111,17 +118,22 @@ pub fn router(state: AppState) -> Router {
             get(pictures::convergence_svg),
         )
         .route("/v1/solve", post(jobs::solve))
+        .route_layer(keyed());
+    let timed = Router::new()
         .route("/healthz", get(health::healthz))
         .route("/readyz", get(health::readyz))
         .route("/openapi.yaml", get(health::openapi))
         .route("/metrics", get(health::metrics))
         .route("/", get(page::index))
         .route("/favicon.svg", get(page::favicon))
+        .merge(v1)
         .layer(TimeoutLayer::with_status_code(
             StatusCode::REQUEST_TIMEOUT,
             limits.request_timeout,
         ));
-    let streaming = Router::new().route("/v1/jobs/{id}/events", get(events::events));
+    let streaming = Router::new()
+        .route("/v1/jobs/{id}/events", get(events::events))
+        .route_layer(keyed());
     timed
         .merge(streaming)
         .fallback(not_found)
@@ -151,6 +163,7 @@ pub fn router(state: AppState) -> Router {
                         route,
                         uri = %req.uri(),
                         request_id,
+                        owner = tracing::field::Empty,
                         status = tracing::field::Empty,
                         latency_ms = tracing::field::Empty,
                     )

@@ -3,6 +3,7 @@ mod boundary;
 mod browser;
 mod errors;
 mod helpers;
+mod keys;
 mod lifecycle;
 mod obstacles;
 mod openapi;

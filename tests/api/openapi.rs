@@ -187,3 +187,40 @@ fn the_response_examples_decode_into_the_response_types() {
         .to_solution(&problem)
         .expect("the example solution names the example's ids");
 }
+
+#[test]
+fn every_v1_operation_and_no_other_declares_the_bearer_key_and_its_401() {
+    let spec = spec();
+    let scheme = &spec["components"]["securitySchemes"]["bearerKey"];
+    assert_eq!(scheme["type"].as_str(), Some("http"));
+    assert_eq!(scheme["scheme"].as_str(), Some("bearer"));
+    let unauthorized = &spec["components"]["responses"]["Unauthorized"];
+    assert!(unauthorized["headers"].get("WWW-Authenticate").is_some());
+    let mut keyed = 0;
+    for (path, item) in spec["paths"].as_mapping().unwrap() {
+        let path = path.as_str().unwrap();
+        for (method, op) in item.as_mapping().unwrap() {
+            if !METHODS.contains(&method.as_str().unwrap()) {
+                continue;
+            }
+            let security = to_json(&op["security"]);
+            let has_401 = op["responses"].get("401").is_some();
+            if path.starts_with("/v1/") {
+                keyed += 1;
+                assert_eq!(
+                    security,
+                    serde_json::json!([{"bearerKey": []}, {}]),
+                    "{method:?} {path}: the key, or none on an open server"
+                );
+                assert!(has_401, "{method:?} {path}: 401");
+            } else {
+                assert!(op.get("security").is_none(), "{method:?} {path} is open");
+                assert!(!has_401, "{method:?} {path} never answers 401");
+            }
+        }
+    }
+    assert_eq!(
+        keyed,
+        ROUTES.iter().filter(|(_, p)| p.starts_with("/v1/")).count()
+    );
+}
