@@ -232,6 +232,7 @@ mod tests {
             e.to_string().contains("leave MTSP_API_KEYS_FILE unset"),
             "{e}"
         );
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]

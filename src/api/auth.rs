@@ -19,7 +19,8 @@ use crate::auth::{ApiKeys, Owner};
 
 /// Middleware: with keys, a request without a known bearer key is answered 401 (problem JSON,
 /// `WWW-Authenticate: Bearer`); a known one puts its `Owner` in the request's extensions and
-/// in the request's log span. Without keys every request is the anonymous owner's.
+/// its name in the request's log span. Without keys every request is the anonymous owner's
+/// (and the log lines are as they were).
 pub async fn require_key(
     State(keys): State<Option<ApiKeys>>,
     mut req: Request,
@@ -28,11 +29,13 @@ pub async fn require_key(
     let owner = match &keys {
         None => Owner::anonymous(),
         Some(keys) => match identify(keys, &req) {
-            Ok(owner) => owner,
+            Ok(owner) => {
+                tracing::Span::current().record("owner", owner.as_str());
+                owner
+            }
             Err(refusal) => return refusal.into_response(),
         },
     };
-    tracing::Span::current().record("owner", owner.as_str());
     req.extensions_mut().insert(owner);
     next.run(req).await
 }

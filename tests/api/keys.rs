@@ -228,12 +228,20 @@ async fn a_key_from_mtsp_keys_new_admits_its_caller_to_the_real_binary() {
     let mut child = Command::new(env!("CARGO_BIN_EXE_mtsp"))
         .args(["serve", "--listen", "127.0.0.1:0", "--workers", "1"])
         .env("MTSP_API_KEYS_FILE", &file)
+        .env("RUST_LOG", "info")
         .stdout(Stdio::piped())
-        .stderr(Stdio::null())
+        .stderr(Stdio::piped())
         .spawn()
         .unwrap();
     let stdout = child.stdout.take().unwrap();
+    let stderr = child.stderr.take().unwrap();
     let server = Serve(child);
+    let log = tokio::task::spawn_blocking(move || {
+        BufReader::new(stderr)
+            .lines()
+            .map_while(Result::ok)
+            .collect::<Vec<String>>()
+    });
     let base = tokio::task::spawn_blocking(move || {
         let mut first = String::new();
         BufReader::new(stdout).read_line(&mut first).unwrap();
@@ -254,6 +262,25 @@ async fn a_key_from_mtsp_keys_new_admits_its_caller_to_the_real_binary() {
     let res = client.get(&url).bearer_auth(key).send().await.unwrap();
     assert_eq!(res.status(), 200);
     drop(server);
+    let log = tokio::time::timeout(Duration::from_secs(30), log)
+        .await
+        .expect("the log ends with the server")
+        .unwrap();
+    assert!(
+        log.iter()
+            .any(|l| l.contains("API keys required") && l.contains("keys=1")),
+        "{log:?}"
+    );
+    assert!(
+        log.iter()
+            .any(|l| l.contains("owner=\"dispatch\"") && l.contains("status=200")),
+        "the caller is named in its request's log line: {log:?}"
+    );
+    assert!(
+        log.iter().all(|l| !l.contains(key)),
+        "the key is never logged"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[tokio::test]
