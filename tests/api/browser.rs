@@ -153,9 +153,13 @@ async fn submit_generated(browser: &Client, agents: &str, tasks: &str, time_limi
     click(browser, "submit").await;
 }
 
-#[tokio::test]
-async fn the_page_solves_a_generated_problem_and_shows_its_routes() {
-    let Some(program) = find_program(&["chromedriver"]) else {
+/// One browser at a time: two would share the two cores with the solves they watch.
+static ONE_BROWSER: tokio::sync::Mutex<()> = tokio::sync::Mutex::const_new(());
+
+/// chromedriver, or `None` (and why, on standard error) when there is none outside CI.
+fn chromedriver() -> Option<PathBuf> {
+    let found = find_program(&["chromedriver"]);
+    if found.is_none() {
         assert!(
             std::env::var_os("CI").is_none(),
             "CI must run the browser test, but there is no chromedriver on the PATH \
@@ -164,8 +168,16 @@ async fn the_page_solves_a_generated_problem_and_shows_its_routes() {
         eprintln!(
             "skipped: no chromedriver on the PATH (apt-get install chromium chromium-driver)"
         );
+    }
+    found
+}
+
+#[tokio::test]
+async fn the_page_solves_a_generated_problem_and_shows_its_routes() {
+    let Some(program) = chromedriver() else {
         return;
     };
+    let _one = ONE_BROWSER.lock().await;
     let app = spawn_app().await;
     let driver = Driver::start(&program);
     let browser = driver.browser().await;
@@ -377,5 +389,85 @@ async fn the_page_solves_a_generated_problem_and_shows_its_routes() {
         .await
         .unwrap();
     assert_eq!(errors, json!("error"));
+    browser.close().await.unwrap();
+}
+
+/// With API keys: the page's call without a key shows the 401; with the key typed in, every
+/// call carries it (submit, the event stream, the solution, a picture link); the key outlives
+/// a reload of the tab (session storage).
+#[tokio::test]
+async fn the_page_works_with_an_api_key() {
+    let Some(program) = chromedriver() else {
+        return;
+    };
+    let _one = ONE_BROWSER.lock().await;
+    let app = spawn_with(|c| c.api_keys = Some(crate::keys::keys())).await;
+    let driver = Driver::start(&program);
+    let browser = driver.browser().await;
+    browser.goto(&app.url("/")).await.unwrap();
+
+    submit_generated(&browser, "3", "30", "0.5").await;
+    let title = browser
+        .wait()
+        .at_most(Duration::from_secs(10))
+        .for_element(Locator::Css("#error .title"))
+        .await
+        .expect("the refusal is shown");
+    assert!(title.text().await.unwrap().contains("Unauthorized (401)"));
+    assert_eq!(app.jobs.all().len(), 0);
+
+    type_into(&browser, "#api-key", crate::keys::KEY).await;
+    browser.refresh().await.unwrap();
+    let kept: Value = browser
+        .execute(
+            "return [document.getElementById('api-key').value,
+                     sessionStorage.getItem('mtsp-api-key')];",
+            vec![],
+        )
+        .await
+        .unwrap();
+    assert_eq!(kept, json!([crate::keys::KEY, crate::keys::KEY]));
+
+    submit_generated(&browser, "3", "30", "0.5").await;
+    browser
+        .wait()
+        .at_most(Duration::from_secs(60))
+        .for_element(Locator::Css("#map[data-state='solved']"))
+        .await
+        .expect("the map shows the solution, fetched with the key");
+    let seen: Value = browser
+        .execute(
+            "return [document.getElementById('status').dataset.state,
+                     document.getElementById('error').hidden,
+                     document.querySelectorAll('#chart circle[data-point]').length];",
+            vec![],
+        )
+        .await
+        .unwrap();
+    assert_eq!(seen[0], "succeeded", "{seen}");
+    assert_eq!(seen[1], true, "no error: {seen}");
+    assert!(
+        seen[2].as_u64().unwrap() > 0,
+        "the stream's reports: {seen}"
+    );
+    assert_eq!(app.jobs.all().len(), 1);
+
+    // A picture link cannot send the header: the page fetches it and opens what came back.
+    click(&browser, "link-svg").await;
+    let started = Instant::now();
+    while browser.windows().await.unwrap().len() < 2 {
+        assert!(
+            started.elapsed() < Duration::from_secs(10),
+            "the picture never opened"
+        );
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    let errors = severe_log(&driver, &browser).await;
+    assert!(
+        errors
+            .iter()
+            .all(|e| e.contains("/v1/jobs") && e.contains("401")),
+        "only the keyless call failed: {errors:?}"
+    );
     browser.close().await.unwrap();
 }
