@@ -70,7 +70,9 @@ impl Grid {
                 b[3].max(p[1]),
             ];
         }
-        let count = |lo: f64, hi: f64| ((hi - lo) / r).floor() as usize + 4;
+        // Saturating: a spacing tiny against the extent gives usize::MAX, which the size check
+        // refuses, rather than an overflow.
+        let count = |lo: f64, hi: f64| (((hi - lo) / r).floor() as usize).saturating_add(4);
         ([b[0] - r, b[1] - r], count(b[0], b[2]), count(b[1], b[3]))
     }
 

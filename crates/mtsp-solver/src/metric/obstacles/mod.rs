@@ -764,6 +764,18 @@ mod tests {
     }
 
     #[test]
+    fn a_resolution_so_fine_the_count_saturates_is_refused_not_a_panic() {
+        // (extent / r) is beyond usize: the count saturates, and the size check refuses it.
+        let o = Obstacles::new(Vec::new(), Some(1.98e-200)).unwrap();
+        let err = problem(&[[0.0, 0.0]], &[[1.0, 1.0]], o).unwrap_err();
+        assert_eq!(err.len(), 1);
+        assert!(
+            err[0].starts_with("distance.resolution: the grid would have"),
+            "{err:?}"
+        );
+    }
+
+    #[test]
     fn a_pocket_without_vertices_is_still_one_region() {
         // Four long bars crossing like '#': the middle square's corners are crossings only.
         let hash = vec![
