@@ -7,6 +7,7 @@
 
 use std::fmt;
 use std::path::Path;
+use std::sync::Arc;
 
 use sha2::{Digest, Sha256};
 use subtle::{ConditionallySelectable, ConstantTimeEq};
@@ -21,17 +22,17 @@ pub const KEY_PREFIX: &str = "mtsp_";
 const MAX_NAME_LEN: usize = 64;
 
 /// One line of the file.
-#[derive(Clone)]
 struct Entry {
     owner: Owner,
     hash: [u8; 32],
     line: usize,
 }
 
-/// The keys the service accepts, read from the keys file.
+/// The keys the service accepts, read from the keys file. Cloning is cheap (the middleware's
+/// state is cloned for every request).
 #[derive(Clone)]
 pub struct ApiKeys {
-    entries: Vec<Entry>,
+    entries: Arc<[Entry]>,
 }
 
 /// Names only: a hash in a debug print would be one more copy of it to guard.
@@ -146,7 +147,9 @@ impl ApiKeys {
                 message: "the API keys file holds no key".into(),
             });
         }
-        Ok(ApiKeys { entries })
+        Ok(ApiKeys {
+            entries: entries.into(),
+        })
     }
 
     /// The owner whose key `presented` is, if any. Every stored hash is compared, each in
