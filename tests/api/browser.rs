@@ -414,6 +414,15 @@ async fn the_page_works_with_an_api_key() {
         .await
         .expect("the refusal is shown");
     assert!(title.text().await.unwrap().contains("Unauthorized (401)"));
+    let focused: Value = browser
+        .execute("return document.activeElement.id;", vec![])
+        .await
+        .unwrap();
+    assert_eq!(
+        focused,
+        json!("api-key"),
+        "the key field is where to go next"
+    );
     assert_eq!(app.jobs.all().len(), 0);
 
     type_into(&browser, "#api-key", crate::keys::KEY).await;
