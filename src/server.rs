@@ -33,7 +33,7 @@ impl Server {
                 max_time_limit: config.max_time_limit(),
                 caps: limits.caps(),
                 memory_budget: config.solve_memory_mb.saturating_mul(1024 * 1024),
-                owner_max_active: 0,
+                owner_max_active: config.key_max_active,
                 poll: Duration::from_millis(250),
                 solve: mtsp_solver::solve,
             },
@@ -119,6 +119,7 @@ pub async fn serve(config: Config) -> std::io::Result<()> {
     crate::telemetry::metrics();
     let (workers, queue_capacity) = (config.workers(), config.queue_capacity);
     let listen = config.listen;
+    let api_keys = config.api_keys.clone();
     // The store first: a wrong database URL fails before anything listens.
     let server = Server::new(config)
         .await
@@ -131,5 +132,6 @@ pub async fn serve(config: Config) -> std::io::Result<()> {
         out.flush()?;
     }
     tracing::info!(%addr, workers, queue_capacity, "listening");
+    crate::auth::log_access(api_keys.as_ref(), addr);
     server.run(listener, shutdown_signal()).await
 }

@@ -46,6 +46,14 @@ pub enum ApiError {
     /// Well-formed JSON that is not a valid problem (422).
     #[error("the problem is invalid")]
     Invalid(Vec<FieldProblem>),
+    /// No API key, or one the service does not know (401 with `WWW-Authenticate`).
+    #[error("{detail}")]
+    Unauthorized {
+        detail: String,
+        /// A key was presented but is not one of the keys file's (RFC 6750's
+        /// `error="invalid_token"`), rather than none at all.
+        invalid_token: bool,
+    },
     #[error("{0}")]
     NotFound(String),
     #[error("method not allowed")]
@@ -109,6 +117,7 @@ impl ApiError {
         match self {
             ApiError::MalformedJson(_) | ApiError::BadRequest(_) => StatusCode::BAD_REQUEST,
             ApiError::Invalid(_) => StatusCode::UNPROCESSABLE_ENTITY,
+            ApiError::Unauthorized { .. } => StatusCode::UNAUTHORIZED,
             ApiError::NotFound(_) => StatusCode::NOT_FOUND,
             ApiError::MethodNotAllowed => StatusCode::METHOD_NOT_ALLOWED,
             ApiError::Timeout => StatusCode::REQUEST_TIMEOUT,
@@ -131,6 +140,7 @@ impl ApiError {
             ApiError::MalformedJson(_) => "malformed-json",
             ApiError::BadRequest(_) => "bad-request",
             ApiError::Invalid(_) => "invalid-problem",
+            ApiError::Unauthorized { .. } => "unauthorized",
             ApiError::NotFound(_) => "not-found",
             ApiError::MethodNotAllowed => "method-not-allowed",
             ApiError::Timeout => "timeout",
@@ -200,6 +210,17 @@ impl IntoResponse for ApiError {
             ApiError::QueueFull { retry_after_s } | ApiError::OwnerFull { retry_after_s } => {
                 res.headers_mut()
                     .insert(header::RETRY_AFTER, HeaderValue::from(retry_after_s));
+            }
+            ApiError::Unauthorized { invalid_token, .. } => {
+                let challenge = if invalid_token {
+                    r#"Bearer realm="mtsp", error="invalid_token""#
+                } else {
+                    r#"Bearer realm="mtsp""#
+                };
+                res.headers_mut().insert(
+                    header::WWW_AUTHENTICATE,
+                    HeaderValue::from_static(challenge),
+                );
             }
             _ => {}
         }

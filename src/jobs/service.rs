@@ -147,7 +147,7 @@ impl Jobs {
                 tasks: problem.tasks().len(),
                 mem_bytes: super::expected_bytes(problem, body.len()),
                 idempotency_key,
-                request_sha256: hex(&Sha256::digest(body)),
+                request_sha256: hex::encode(Sha256::digest(body)),
                 queue_capacity: s.queue_capacity,
                 owner_max_active: s.owner_max_active,
                 ttl: s.ttl,
@@ -405,8 +405,4 @@ impl Drop for SyncRun {
         }
         lock(&self.jobs.inner.sync_runs).remove(&self.job.id);
     }
-}
-
-fn hex(bytes: &[u8]) -> String {
-    bytes.iter().map(|b| format!("{b:02x}")).collect()
 }

@@ -5,6 +5,7 @@ use std::sync::OnceLock;
 use std::time::Duration;
 
 use futures::StreamExt;
+use mtsp::auth::Owner;
 use mtsp::config::Config;
 use mtsp::instances::generate::{generate, Layout};
 use mtsp::jobs::{JobStatus, JobView, Jobs};
@@ -108,6 +109,15 @@ impl TestApp {
         assert_eq!(res.status(), 200);
         let list: Value = res.json().await.unwrap();
         list["jobs"].as_array().unwrap().len()
+    }
+
+    /// The jobs in the store of the test keys' owners and the anonymous one.
+    pub async fn stored_jobs(&self) -> usize {
+        let mut n = 0;
+        for owner in [Owner::anonymous(), Owner::named("ci"), Owner::named("ops")] {
+            n += self.jobs.list(&owner, None, 100).await.unwrap().jobs.len();
+        }
+        n
     }
 
     /// Queued jobs in the store.
