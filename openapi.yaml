@@ -56,6 +56,8 @@ paths:
             examples:
               small:
                 $ref: '#/components/examples/SmallProblem'
+              fleet:
+                $ref: '#/components/examples/FleetProblem'
               matrix:
                 $ref: '#/components/examples/MatrixProblem'
               geographic:
@@ -435,6 +437,8 @@ paths:
             examples:
               small:
                 $ref: '#/components/examples/SmallProblem'
+              fleet:
+                $ref: '#/components/examples/FleetProblem'
               integerIds:
                 $ref: '#/components/examples/IntegerIdProblem'
       responses:
@@ -621,20 +625,116 @@ components:
       type: object
       additionalProperties: false
       required: [depot]
+      description: >-
+        Every field after `depot` is a fleet field: optional, and when no agent or task has one
+        the problem is solved exactly as without them (route cost = length). With any of them a
+        route's cost is its duration: distance / speed + Σ service × service_factor. Only the
+        `fast` algorithm takes fleet fields (`paper` answers 422 at `/options/algorithm`), and
+        obstacle distances take none yet (422).
+      example: {"id": "uav-1", "depot": [0, 0], "start": [4, 1], "end": "open", "speed": 15,
+                "service_factor": 0.5, "max_tasks": 12, "max_distance": 18000,
+                "max_duration": 1500, "skills": ["camera"]}
       properties:
         id:
           $ref: '#/components/schemas/OptionalId'
         depot:
           $ref: '#/components/schemas/Point'
+        start:
+          description: >-
+            Where the route starts (default the depot): a point, checked like a depot (in range
+            for geographic problems). Matrix problems use `start_index` instead.
+          example: [4, 1]
+          oneOf:
+            - $ref: '#/components/schemas/Point'
+            - type: 'null'
+        start_index:
+          type: [integer, 'null']
+          minimum: 0
+          description: >-
+            Matrix problems: the row of the start. Rows after the tasks' (depots first, then
+            tasks, then extra points) exist only to be starts or ends.
+          example: 5
+        end:
+          description: >-
+            Where the route ends: a point, "depot" (the default) or "open" (at its last task;
+            an idle open agent costs 0). An idle agent whose start and end differ still travels
+            from one to the other.
+          example: open
+          oneOf:
+            - $ref: '#/components/schemas/Point'
+            - type: string
+              enum: [open, depot]
+            - type: 'null'
+        end_index:
+          type: [integer, 'null']
+          minimum: 0
+          description: Matrix problems: the row of the end.
+          example: 6
+        speed:
+          type: [number, 'null']
+          exclusiveMinimum: 0
+          default: 1
+          description: Distance units per time unit (m/s for geographic problems).
+          example: 15
+        service_factor:
+          type: [number, 'null']
+          minimum: 0
+          default: 1
+          description: Multiplies every task's service time for this agent.
+          example: 0.5
+        max_tasks:
+          type: [integer, 'null']
+          minimum: 0
+          example: 12
+        max_distance:
+          type: [number, 'null']
+          minimum: 0
+          description: The route's length from start to end (a battery's range).
+          example: 18000
+        max_duration:
+          type: [number, 'null']
+          minimum: 0
+          description: The route's duration, travel plus service.
+          example: 1500
+        skills:
+          type: [array, 'null']
+          items:
+            type: string
+          description: What the agent can do; a task's `skills` must all be among them.
+          example: [camera, thermal]
     Task:
       type: object
       additionalProperties: false
       required: [location]
+      example: {"id": "pole-17", "location": [1200, 400], "service": 90, "skills": ["thermal"],
+                "agents": ["uav-1", "uav-2"]}
       properties:
         id:
           $ref: '#/components/schemas/OptionalId'
         location:
           $ref: '#/components/schemas/Point'
+        service:
+          type: [number, 'null']
+          minimum: 0
+          default: 0
+          description: Fleet field. Time spent at the task, scaled by the agent's service_factor.
+          example: 90
+        skills:
+          type: [array, 'null']
+          items:
+            type: string
+          description: >-
+            Fleet field. The serving agent must have all of them. A skill no agent has is not an
+            error in itself: the task then has no agent (see `options.unassigned`).
+          example: [thermal]
+        agents:
+          type: [array, 'null']
+          items:
+            $ref: '#/components/schemas/Id'
+          description: >-
+            Fleet field. The ids of the agents allowed to serve it; an unknown id is a 422 at
+            its pointer (`/tasks/2/agents/0`).
+          example: [uav-1]
     Options:
       type: object
       description: Every field may be omitted or null for its default.
@@ -675,6 +775,18 @@ components:
           description: >-
             An iteration budget for the improvement phase; without a time limit the result is
             deterministic for a given seed and server core count.
+        unassigned:
+          type: [string, 'null']
+          enum: [forbid, allow, null]
+          default: forbid
+          description: >-
+            Fleet problems. `forbid`: a task no agent can serve even alone (skills, allowed
+            agents, max_tasks 0, or its start → task → end trip beyond a limit) is a 422 naming
+            the task and the first reason. `allow`: the plan serves the most tasks it can, then
+            minimises the makespan, then the total, and the solution lists the rest under
+            `unassigned`. Either way an agent whose own start → end leg breaks its limits is a
+            422.
+          example: allow
     Distance:
       oneOf:
         - type: object
@@ -874,6 +986,34 @@ components:
             $ref: '#/components/schemas/Id'
         cost:
           type: number
+          description: >-
+            The route's length; with fleet fields its duration, travel_time + service_time.
+        distance:
+          type: number
+          description: Fleet problems only. Start → tasks → end (nothing after the last task when open).
+          example: 3052.9
+        travel_time:
+          type: number
+          description: Fleet problems only. distance / speed.
+          example: 203.5
+        service_time:
+          type: number
+          description: Fleet problems only. Σ service × service_factor.
+          example: 45
+        schedule:
+          type: array
+          description: Fleet problems only. Per stop, in visiting order, when the agent arrives and leaves.
+          example: [{"task": "pole-18", "arrival": 101.8, "departure": 146.8}]
+          items:
+            type: object
+            required: [task, arrival, departure]
+            properties:
+              task:
+                $ref: '#/components/schemas/Id'
+              arrival:
+                type: number
+              departure:
+                type: number
         path:
           type: array
           description: >-
@@ -958,7 +1098,10 @@ components:
           type: number
           description: >-
             A proved lower bound on the makespan of any plan for this problem, for every
-            distance kind: the larger of MSF / k (the weight of a minimum spanning forest of the
+            distance kind. With fleet fields it is in time: the larger of, per servable task, the
+            least over the agents that may serve it of (start → task → end) / speed + service ×
+            service_factor (on a matrix, the cheapest way in plus out), and, where the triangle
+            inequality holds, per agent its start → end time. Without fleet fields: the larger of MSF / k (the weight of a minimum spanning forest of the
             tasks rooted at the depots, with each pair's cheaper direction on asymmetric
             matrices, divided by the number of agents) and, where the triangle inequality holds
             (Euclidean, geographic, exact obstacle paths), 2 × the distance from the farthest task
@@ -975,6 +1118,36 @@ components:
           type: array
           items:
             $ref: '#/components/schemas/Progress'
+        unassigned:
+          type: array
+          description: >-
+            Fleet problems only (an empty list when every task is served): the tasks no route
+            serves. A specific code is given only when it is provable, the task being
+            infeasible for that agent even alone (one reason per agent then); otherwise a single
+            `no_room` reason naming an agent that could serve it alone. The lower bound is
+            omitted when a servable task is left out, since it covers every servable task.
+          example: [{"task": "t-44", "reasons": [
+                      {"code": "max_distance", "agent": "uav-1", "detail": "alone: 36715.1 > 18000"},
+                      {"code": "max_duration", "agent": "uav-2", "detail": "alone: 2428.8 > 1500"}]}]
+          items:
+            type: object
+            required: [task, reasons]
+            properties:
+              task:
+                $ref: '#/components/schemas/Id'
+              reasons:
+                type: array
+                items:
+                  type: object
+                  required: [code, detail]
+                  properties:
+                    code:
+                      type: string
+                      enum: [max_distance, max_duration, max_tasks, skills, not_allowed, no_room]
+                    agent:
+                      $ref: '#/components/schemas/Id'
+                    detail:
+                      type: string
     Health:
       type: object
       required: [status]
@@ -1161,6 +1334,42 @@ components:
           neighbors: 2
           seed: 1
           time_limit_s: 5
+    FleetProblem:
+      summary: >-
+        A mixed fleet: two drones at 15 and 10 m/s (the second lands wherever it finishes), a
+        slow ground robot that starts away from its depot, ends at its charger and alone has a
+        gripper; inspections take time.
+      value:
+        agents:
+          - id: uav-1
+            depot: [0, 0]
+            speed: 15
+          - id: uav-2
+            depot: [0, 0]
+            speed: 10
+            service_factor: 0.5
+            end: open
+          - id: ugv-1
+            depot: [500, 500]
+            start: [450, 520]
+            end: [0, 0]
+            speed: 1.5
+            max_distance: 5000
+            skills: [gripper]
+        tasks:
+          - id: pole-17
+            location: [1200, 400]
+            service: 90
+          - id: pole-18
+            location: [1300, 800]
+            service: 45
+          - id: sample-2
+            location: [600, 450]
+            service: 30
+            skills: [gripper]
+        options:
+          unassigned: allow
+          time_limit_s: 2
     MatrixProblem:
       summary: One agent, two tasks, a user distance matrix (depot first).
       value:

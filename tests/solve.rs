@@ -445,6 +445,7 @@ fn a_mils_certificate_recomputes_to_the_value_it_prints() {
                 let tasks: Vec<usize> = r.iter().map(|&i| i - 1).collect();
                 mtsp_solver::Route {
                     path: Vec::new(),
+                    detail: None,
                     agent: a,
                     tasks,
                     cost: 0.0,
@@ -483,6 +484,7 @@ fn a_mils_certificate_recomputes_to_the_value_it_prints() {
             stop_reason: StopReason::Converged,
             convergence: vec![],
             lower_bound: None,
+            unassigned: Vec::new(),
         };
         assert!(
             check(&problem, &s).is_empty(),

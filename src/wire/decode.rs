@@ -16,11 +16,13 @@ use std::time::Duration;
 
 use serde::de::{self, DeserializeSeed, Deserializer, IgnoredAny, MapAccess, SeqAccess, Visitor};
 
-use super::problem::{AgentDto, AlgorithmDto, DistanceDto, Id, OptionsDto, ProblemDto, TaskDto};
+use super::problem::{AgentDto, AlgorithmDto, DistanceDto, EndDto, EndWord, Id, OptionsDto};
+use super::problem::{ProblemDto, TaskDto, UnassignedPolicyDto};
 use crate::config::{DEFAULT_MAX_AGENTS, DEFAULT_MAX_TABLE_BYTES, DEFAULT_MAX_TASKS};
 use mtsp_solver::metric::obstacles::{table_bytes, Obstacles};
-use mtsp_solver::{Agent, Algorithm, Distance, Matrix, Options, Task};
+use mtsp_solver::{Agent, AgentSpec, Algorithm, Distance, End, Fleet, Matrix, Options, Place};
 use mtsp_solver::{FieldError, FieldPath, Problem, ProblemError};
+use mtsp_solver::{Task, TaskSpec, UnassignedPolicy};
 
 /// The most candidate depots a task may have; more only slows the search.
 pub const MAX_NEIGHBORS: u64 = 1000;
@@ -558,10 +560,7 @@ impl Shape for AgentShape {
     const EXPECTED: &'static str = "an object (an agent)";
 
     fn placeholder() -> AgentDto {
-        AgentDto {
-            id: None,
-            depot: [0.0, 0.0],
-        }
+        AgentDto::default()
     }
 
     fn map<'de, A: MapAccess<'de>>(
@@ -571,15 +570,38 @@ impl Shape for AgentShape {
         mut a: A,
     ) -> Result<AgentDto, A::Error> {
         let mut out = Self::placeholder();
-        let mut keys = Keys::new(&["id", "depot"]);
+        let mut keys = Keys::new(&[
+            "id",
+            "depot",
+            "start",
+            "start_index",
+            "end",
+            "end_index",
+            "speed",
+            "service_factor",
+            "max_tasks",
+            "max_distance",
+            "max_duration",
+            "skills",
+        ]);
         while let Some(i) = keys.next(cx, at, &mut a)? {
             let here = At::Key(at, keys.names[i]);
             match i {
                 0 => out.id = a.next_value_seed(Read::new(cx, &here, IdShape))?.flatten(),
-                _ => {
+                1 => {
                     let v = a.next_value_seed(Read::new(cx, &here, Point))?;
                     out.depot = required::<Point>(cx, &here, v);
                 }
+                2 => out.start = a.next_value_seed(Read::new(cx, &here, Point))?,
+                3 => out.start_index = a.next_value_seed(Read::new(cx, &here, Count))?,
+                4 => out.end = a.next_value_seed(Read::new(cx, &here, EndShape))?.flatten(),
+                5 => out.end_index = a.next_value_seed(Read::new(cx, &here, Count))?,
+                6 => out.speed = a.next_value_seed(Read::new(cx, &here, Number))?,
+                7 => out.service_factor = a.next_value_seed(Read::new(cx, &here, Number))?,
+                8 => out.max_tasks = a.next_value_seed(Read::new(cx, &here, Count))?,
+                9 => out.max_distance = a.next_value_seed(Read::new(cx, &here, Number))?,
+                10 => out.max_duration = a.next_value_seed(Read::new(cx, &here, Number))?,
+                _ => out.skills = a.next_value_seed(Read::new(cx, &here, List(Text)))?,
             }
         }
         keys.require(cx, at, &["depot"]);
@@ -595,10 +617,7 @@ impl Shape for TaskShape {
     const EXPECTED: &'static str = "an object (a task)";
 
     fn placeholder() -> TaskDto {
-        TaskDto {
-            id: None,
-            location: [0.0, 0.0],
-        }
+        TaskDto::default()
     }
 
     fn map<'de, A: MapAccess<'de>>(
@@ -608,19 +627,59 @@ impl Shape for TaskShape {
         mut a: A,
     ) -> Result<TaskDto, A::Error> {
         let mut out = Self::placeholder();
-        let mut keys = Keys::new(&["id", "location"]);
+        let mut keys = Keys::new(&["id", "location", "service", "skills", "agents"]);
         while let Some(i) = keys.next(cx, at, &mut a)? {
             let here = At::Key(at, keys.names[i]);
             match i {
                 0 => out.id = a.next_value_seed(Read::new(cx, &here, IdShape))?.flatten(),
-                _ => {
+                1 => {
                     let v = a.next_value_seed(Read::new(cx, &here, Point))?;
                     out.location = required::<Point>(cx, &here, v);
+                }
+                2 => out.service = a.next_value_seed(Read::new(cx, &here, Number))?,
+                3 => out.skills = a.next_value_seed(Read::new(cx, &here, List(Text)))?,
+                _ => {
+                    out.agents = a
+                        .next_value_seed(Read::new(cx, &here, List(IdShape)))?
+                        .map(|ids| ids.into_iter().flatten().collect())
                 }
             }
         }
         keys.require(cx, at, &["location"]);
         Ok(out)
+    }
+}
+
+/// Where a route ends: a point, `"open"` or `"depot"`. A faulty one stands in as absent.
+#[derive(Clone, Copy)]
+struct EndShape;
+
+impl Shape for EndShape {
+    type Out = Option<EndDto>;
+    const EXPECTED: &'static str = r#"an array of two numbers, "open" or "depot""#;
+
+    fn placeholder() -> Option<EndDto> {
+        None
+    }
+
+    fn string(self, cx: &mut Faults, at: &At<'_>, s: &str) -> Option<EndDto> {
+        match s {
+            "open" => Some(EndDto::Word(EndWord::Open)),
+            "depot" => Some(EndDto::Word(EndWord::Depot)),
+            _ => {
+                cx.wrong(at, Self::EXPECTED, &found_string(s));
+                None
+            }
+        }
+    }
+
+    fn seq<'de, A: SeqAccess<'de>>(
+        self,
+        cx: &mut Faults,
+        at: &At<'_>,
+        a: A,
+    ) -> Result<Option<EndDto>, A::Error> {
+        Point.seq(cx, at, a).map(|p| Some(EndDto::Point(p)))
     }
 }
 
@@ -648,6 +707,7 @@ impl Shape for OptionsShape {
             "time_limit_s",
             "max_passes",
             "iterations",
+            "unassigned",
         ]);
         while let Some(i) = keys.next(cx, at, &mut a)? {
             let here = At::Key(at, keys.names[i]);
@@ -671,7 +731,21 @@ impl Shape for OptionsShape {
                 2 => o.seed = a.next_value_seed(Read::new(cx, &here, Count))?,
                 3 => o.time_limit_s = a.next_value_seed(Read::new(cx, &here, Number))?,
                 4 => o.max_passes = a.next_value_seed(Read::new(cx, &here, Count))?,
-                _ => o.iterations = a.next_value_seed(Read::new(cx, &here, Count))?,
+                5 => o.iterations = a.next_value_seed(Read::new(cx, &here, Count))?,
+                _ => {
+                    o.unassigned = match a.next_value_seed(Read::new(cx, &here, Text))? {
+                        None => None,
+                        Some(s) => match s.as_str() {
+                            "forbid" => Some(UnassignedPolicyDto::Forbid),
+                            "allow" => Some(UnassignedPolicyDto::Allow),
+                            _ if cx.covers(&here.path()) => None,
+                            _ => {
+                                cx.wrong(&here, r#""forbid" or "allow""#, &found_string(&s));
+                                None
+                            }
+                        },
+                    }
+                }
             }
         }
         Ok(o)
@@ -849,7 +923,7 @@ fn validate(dto: ProblemDto, mut faults: Faults, caps: &Caps) -> Result<Decoded,
 
     let mut rules = Faults::default();
     check_magnitudes(&dto, &mut rules);
-    let options = options(dto.options.unwrap_or_default(), &mut rules);
+    let options = options(dto.options.clone().unwrap_or_default(), &mut rules);
     let distance = match dto.distance {
         _ if faults.any_under("distance") || rules.any_under("distance") => None,
         None | Some(DistanceDto::Euclidean) => Some(Distance::Euclidean),
@@ -885,6 +959,7 @@ fn validate(dto: ProblemDto, mut faults: Faults, caps: &Caps) -> Result<Decoded,
         .zip(&dto.agents)
         .map(|(id, a)| Agent { id, depot: a.depot })
         .collect();
+    let fleet = fleet(&dto.agents, &dto.tasks, &agents, &options, &mut rules);
     let tasks: Vec<Task> = name(dto.tasks.iter().map(|t| t.id.as_ref()))
         .zip(&dto.tasks)
         .map(|(id, t)| Task {
@@ -897,8 +972,21 @@ fn validate(dto: ProblemDto, mut faults: Faults, caps: &Caps) -> Result<Decoded,
     let clean = faults.0.is_empty() && rules.0.is_empty();
     let (built, refused) = match distance {
         Some(d) if clean || !matches!(d, Distance::Obstacles(_)) => {
-            match Problem::new(agents, tasks, d) {
-                Ok(p) => (Some(p), Vec::new()),
+            match Problem::with_fleet(agents, tasks, d, fleet) {
+                Ok(p) => {
+                    // What no plan can satisfy, known only with distances: an agent whose
+                    // start → end leg breaks its limits, and (unless the caller allows tasks
+                    // to be left out) a task no agent can serve even alone.
+                    let mut infeasible = mtsp_solver::stranded(&p);
+                    if options.unassigned == UnassignedPolicy::Forbid {
+                        infeasible.extend(mtsp_solver::unservable(&p));
+                    }
+                    if infeasible.is_empty() {
+                        (Some(p), Vec::new())
+                    } else {
+                        (None, infeasible)
+                    }
+                }
                 Err(e) => (None, e.errors),
             }
         }
@@ -937,6 +1025,124 @@ where
             next += 1;
             (next - 1).to_string()
         }
+    })
+}
+
+/// The fleet fields, if any agent or task has one, with the rules a field decides alone: a
+/// point or its row but not both, indices that fit, allowed agents that exist, and `paper`
+/// refusing them all (its Algorithm 1 has none of them).
+fn fleet(
+    agent_dtos: &[AgentDto],
+    task_dtos: &[TaskDto],
+    agents: &[Agent],
+    options: &Options,
+    out: &mut Faults,
+) -> Option<Fleet> {
+    let first_agent = agent_dtos.iter().position(AgentDto::has_fleet_fields);
+    let first_task = task_dtos.iter().position(TaskDto::has_fleet_fields);
+    if first_agent.is_none() && first_task.is_none() {
+        return None;
+    }
+    if options.algorithm == Algorithm::Paper {
+        let field = match (first_agent, first_task) {
+            (Some(g), _) => format!("agents[{g}]'s fleet fields"),
+            (None, Some(i)) => format!("tasks[{i}]'s fleet fields"),
+            (None, None) => unreachable!("some fleet field is given"),
+        };
+        out.push(
+            FieldPath::new().key("options").key("algorithm"),
+            format!(
+                "\"paper\" is Algorithm 1 as published and cannot honour {field} (start, end, \
+                 speed, service, limits, skills, agents); use \"fast\""
+            ),
+        );
+    }
+    let index = |v: u64| usize::try_from(v).unwrap_or(usize::MAX);
+    let mut specs = Vec::with_capacity(agent_dtos.len());
+    for (g, a) in agent_dtos.iter().enumerate() {
+        let at = |key: &'static str| FieldPath::new().key("agents").index(g).key(key);
+        let start = match (a.start, a.start_index) {
+            (Some(_), Some(_)) => {
+                out.push(at("start_index"), "give start or start_index, not both");
+                None
+            }
+            (Some(p), None) => Some(Place::Point(p)),
+            (None, Some(r)) => Some(Place::Row(index(r))),
+            (None, None) => None,
+        };
+        let end = match (&a.end, a.end_index) {
+            (Some(_), Some(_)) => {
+                out.push(at("end_index"), "give end or end_index, not both");
+                End::Depot
+            }
+            (Some(EndDto::Point(p)), None) => End::At(Place::Point(*p)),
+            (Some(EndDto::Word(EndWord::Open)), None) => End::Open,
+            (Some(EndDto::Word(EndWord::Depot)), None) | (None, None) => End::Depot,
+            (None, Some(r)) => End::At(Place::Row(index(r))),
+        };
+        for (p, key) in [
+            (a.start, "start"),
+            (
+                a.end.as_ref().and_then(|e| match e {
+                    EndDto::Point(p) => Some(*p),
+                    EndDto::Word(_) => None,
+                }),
+                "end",
+            ),
+        ] {
+            if p.is_some_and(|p| p.iter().any(|v| v.abs() > MAX_COORDINATE)) {
+                out.push(
+                    at(key),
+                    format!("values must lie within ±{MAX_COORDINATE:e}"),
+                );
+            }
+        }
+        specs.push(AgentSpec {
+            start,
+            end,
+            speed: a.speed.unwrap_or(1.0),
+            service_factor: a.service_factor.unwrap_or(1.0),
+            max_tasks: a.max_tasks.map(index),
+            max_distance: a.max_distance,
+            max_duration: a.max_duration,
+            skills: a.skills.clone().unwrap_or_default(),
+        });
+    }
+    let ids: std::collections::HashMap<&str, usize> = agents
+        .iter()
+        .enumerate()
+        .map(|(g, a)| (a.id.as_str(), g))
+        .collect();
+    let mut tasks = Vec::with_capacity(task_dtos.len());
+    for (i, t) in task_dtos.iter().enumerate() {
+        let agents = t.agents.as_ref().map(|list| {
+            list.iter()
+                .enumerate()
+                .filter_map(|(j, id)| match ids.get(id.as_str()) {
+                    Some(&g) => Some(g),
+                    None => {
+                        out.push(
+                            FieldPath::new()
+                                .key("tasks")
+                                .index(i)
+                                .key("agents")
+                                .index(j),
+                            format!("no agent has the id {:?}", id.as_str()),
+                        );
+                        None
+                    }
+                })
+                .collect()
+        });
+        tasks.push(TaskSpec {
+            service: t.service.unwrap_or(0.0),
+            skills: t.skills.clone().unwrap_or_default(),
+            agents,
+        });
+    }
+    Some(Fleet {
+        agents: specs,
+        tasks,
     })
 }
 
@@ -1018,6 +1224,9 @@ fn options(dto: OptionsDto, out: &mut Faults) -> Options {
                 format!("must be at most {}, not {p}", u32::MAX),
             ),
         }
+    }
+    if let Some(u) = dto.unassigned {
+        o.unassigned = u.into();
     }
     if let Some(i) = dto.iterations {
         if (1..=MAX_ITERATIONS).contains(&i) {
@@ -1408,5 +1617,127 @@ mod tests {
         for body in ["{\"agents\": [", r#"{"agents": [], "tasks": []} x"#, ""] {
             assert!(matches!(run(body), Err(DecodeError::Syntax(_))), "{body}");
         }
+    }
+
+    #[test]
+    fn fleet_fields_decode_into_the_fleet() {
+        let d = run(r#"{"agents": [
+            {"id": "uav-1", "depot": [0, 0], "start": [4, 1], "speed": 15, "service_factor": 0.5,
+             "max_tasks": 3, "max_distance": 1000, "max_duration": 500, "skills": ["camera"]},
+            {"id": "uav-2", "depot": [10, 10], "end": "open"},
+            {"id": "ugv-1", "depot": [10, 0], "end": [0, 10]}],
+          "tasks": [{"id": "t-1", "location": [1, 2], "service": 90, "skills": ["camera"], "agents": ["uav-1", "ugv-1"]},
+                    {"id": "t-2", "location": [8, 8]}],
+          "options": {"unassigned": "allow"}}"#)
+        .unwrap();
+        let f = d.problem.fleet().expect("fleet fields");
+        assert_eq!(f.agents[0].start, Some(Place::Point([4.0, 1.0])));
+        assert_eq!(f.agents[0].speed, 15.0);
+        assert_eq!(f.agents[0].max_tasks, Some(3));
+        assert_eq!(f.agents[1].end, End::Open);
+        assert_eq!(f.agents[2].end, End::At(Place::Point([0.0, 10.0])));
+        assert_eq!(f.tasks[0].agents, Some(vec![0, 2]));
+        assert_eq!(f.tasks[1].service, 0.0);
+        assert_eq!(d.options.unassigned, UnassignedPolicy::Allow);
+    }
+
+    #[test]
+    fn without_fleet_fields_there_is_no_fleet() {
+        let d = run(r#"{"agents": [{"depot": [0, 0]}], "tasks": [{"location": [1, 1]}], "options": {"unassigned": "allow"}}"#).unwrap();
+        assert!(d.problem.fleet().is_none());
+    }
+
+    #[test]
+    fn matrix_problems_take_extra_rows_by_index() {
+        // One agent, one task, then two extra rows: its start (2) and end (3).
+        let body = r#"{"agents": [{"depot": [0, 0], "start_index": 2, "end_index": 3}], "tasks": [{"location": [1, 1]}],
+            "distance": {"type": "matrix", "matrix": [[0,1,1,1],[1,0,2,3],[1,2,0,1],[1,3,1,0]]}}"#;
+        let d = run(body).unwrap();
+        assert_eq!(
+            d.problem.fleet().unwrap().agents[0].start,
+            Some(Place::Row(2))
+        );
+        let bad = r#"{"agents": [{"depot": [0, 0], "start_index": 7, "start": [1, 1]}], "tasks": [{"location": [1, 1]}],
+            "distance": {"type": "matrix", "matrix": [[0,1,1],[1,0,2],[1,2,0]]}}"#;
+        assert_eq!(pointers(bad)[0], "/agents/0/start_index");
+        let bad = r#"{"agents": [{"depot": [0, 0], "start_index": 7}], "tasks": [{"location": [1, 1]}],
+            "distance": {"type": "matrix", "matrix": [[0,1,1],[1,0,2],[1,2,0]]}}"#;
+        assert_eq!(pointers(bad), ["/agents/0/start_index"]);
+        // Extra rows without any start or end to use them stay a size fault.
+        let bad = r#"{"agents": [{"depot": [0, 0], "speed": 2}], "tasks": [{"location": [1, 1]}],
+            "distance": {"type": "matrix", "matrix": [[0,1,1],[1,0,2],[1,2,0]]}}"#;
+        assert_eq!(pointers(bad), ["/distance/matrix"]);
+    }
+
+    #[test]
+    fn bad_fleet_fields_are_named_by_pointer() {
+        let faults = faults(
+            r#"{"agents": [
+            {"id": "a", "depot": [0, 0], "speed": -1, "service_factor": -2, "max_distance": -3, "end": "home", "start": [1]},
+            {"id": "b", "depot": [0, 0], "speed": 0}],
+          "tasks": [{"location": [1, 1], "service": -1, "agents": ["a", "zz"], "skills": "x"}],
+          "options": {"unassigned": "sometimes"}}"#,
+        );
+        let pointers: Vec<&str> = faults.iter().map(|(p, _)| p.as_str()).collect();
+        for p in [
+            "/agents/0/speed",
+            "/agents/0/service_factor",
+            "/agents/0/max_distance",
+            "/agents/0/end",
+            "/agents/0/start",
+            "/agents/1/speed",
+            "/tasks/0/service",
+            "/tasks/0/agents/1",
+            "/tasks/0/skills",
+            "/options/unassigned",
+        ] {
+            assert!(pointers.contains(&p), "{p} missing from {faults:?}");
+        }
+    }
+
+    #[test]
+    fn a_point_inside_an_obstacle_or_off_the_globe_is_named() {
+        let body = r#"{"agents": [{"depot": [0, 0], "start": [5, 5]}], "tasks": [{"location": [1, 1]}],
+            "distance": {"type": "obstacles", "polygons": [[[4,4],[6,4],[6,6],[4,6]]]}}"#;
+        assert_eq!(pointers(body), ["/agents/0/start"]);
+        let body = r#"{"agents": [{"depot": [0, 0], "end": [0, 95]}], "tasks": [{"location": [1, 1]}],
+            "distance": {"type": "geographic"}}"#;
+        assert_eq!(pointers(body), ["/agents/0/end"]);
+    }
+
+    #[test]
+    fn forbid_refuses_a_task_no_agent_can_serve_and_allow_accepts_it() {
+        let body = |policy: &str| {
+            format!(
+                r#"{{"agents": [{{"depot": [0, 0], "skills": ["camera"], "max_distance": 10}}],
+                "tasks": [{{"location": [1, 0]}}, {{"location": [2, 0], "skills": ["thermal"]}}, {{"location": [50, 0]}}],
+                "options": {{"unassigned": "{policy}"}}}}"#
+            )
+        };
+        let f = faults(&body("forbid"));
+        assert_eq!(f[0].0, "/tasks/1/skills", "{f:?}");
+        assert!(f[0].1.contains("skills"), "{f:?}");
+        assert_eq!(f[1].0, "/tasks/2", "{f:?}");
+        assert!(f[1].1.contains("max_distance"), "{f:?}");
+        assert!(run(&body("allow")).is_ok());
+        // The default is forbid.
+        assert!(run(&body("forbid").replace(r#""unassigned": "forbid""#, r#""seed": 1"#)).is_err());
+    }
+
+    #[test]
+    fn an_agent_whose_own_landing_breaks_its_range_is_refused() {
+        let body = r#"{"agents": [{"depot": [0, 0], "start": [0, 100], "max_distance": 10}], "tasks": [{"location": [1, 0]}],
+            "options": {"unassigned": "allow"}}"#;
+        assert_eq!(pointers(body), ["/agents/0/max_distance"]);
+    }
+
+    #[test]
+    fn paper_refuses_fleet_fields_at_the_algorithm() {
+        let f = faults(
+            r#"{"agents": [{"depot": [0, 0], "speed": 2}], "tasks": [{"location": [1, 1]}], "options": {"algorithm": "paper"}}"#,
+        );
+        assert_eq!(f.len(), 1);
+        assert_eq!(f[0].0, "/options/algorithm");
+        assert!(f[0].1.contains("agents[0]"), "{f:?}");
     }
 }

@@ -6,8 +6,7 @@ use std::fmt;
 use serde::de::{self, Deserializer, Visitor};
 use serde::{Deserialize, Serialize, Serializer};
 
-use mtsp_solver::Distance;
-use mtsp_solver::Problem;
+use mtsp_solver::{Distance, End, Place, Problem, UnassignedPolicy};
 
 /// The name of an agent or a task, as the caller wrote it: text (`"uav-1"`) or an integer
 /// (`7`, as VROOM users send). The solver compares ids as text, so `7` and `"7"` are the same
@@ -131,18 +130,86 @@ pub struct ProblemDto {
     pub distance: Option<DistanceDto>,
 }
 
-#[derive(Clone, Debug, Serialize)]
+/// An agent; every field after `depot` is a fleet field (optional; absent is today's agent).
+#[derive(Clone, Debug, Default, Serialize)]
 pub struct AgentDto {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub id: Option<Id>,
     pub depot: [f64; 2],
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub start: Option<[f64; 2]>,
+    /// Matrix problems: the row of the start (rows after the tasks' are extra points).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub start_index: Option<u64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub end: Option<EndDto>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub end_index: Option<u64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub speed: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub service_factor: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_tasks: Option<u64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_distance: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_duration: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub skills: Option<Vec<String>>,
 }
 
-#[derive(Clone, Debug, Serialize)]
+/// Where a route ends: a point, or `"open"` (at its last task) or `"depot"` (the default).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum EndDto {
+    Point([f64; 2]),
+    Word(EndWord),
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EndWord {
+    Open,
+    Depot,
+}
+
+/// A task; `service`, `skills` and `agents` are fleet fields.
+#[derive(Clone, Debug, Default, Serialize)]
 pub struct TaskDto {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub id: Option<Id>,
     pub location: [f64; 2],
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub service: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub skills: Option<Vec<String>>,
+    /// The ids of the agents allowed to serve it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub agents: Option<Vec<Id>>,
+}
+
+impl AgentDto {
+    /// Returns true if any fleet field is given.
+    pub fn has_fleet_fields(&self) -> bool {
+        self.start.is_some()
+            || self.start_index.is_some()
+            || self.end.is_some()
+            || self.end_index.is_some()
+            || self.speed.is_some()
+            || self.service_factor.is_some()
+            || self.max_tasks.is_some()
+            || self.max_distance.is_some()
+            || self.max_duration.is_some()
+            || self.skills.is_some()
+    }
+}
+
+impl TaskDto {
+    /// Returns true if any fleet field is given.
+    pub fn has_fleet_fields(&self) -> bool {
+        self.service.is_some() || self.skills.is_some() || self.agents.is_some()
+    }
 }
 
 #[derive(Clone, Debug, Default, Serialize)]
@@ -160,6 +227,25 @@ pub struct OptionsDto {
     /// An iteration budget for the improvement phase (deterministic, unlike a time limit).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub iterations: Option<u64>,
+    /// Fleet problems: whether a plan may leave tasks out (`"allow"`) or not (`"forbid"`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub unassigned: Option<UnassignedPolicyDto>,
+}
+
+#[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum UnassignedPolicyDto {
+    Forbid,
+    Allow,
+}
+
+impl From<UnassignedPolicyDto> for UnassignedPolicy {
+    fn from(p: UnassignedPolicyDto) -> UnassignedPolicy {
+        match p {
+            UnassignedPolicyDto::Forbid => UnassignedPolicy::Forbid,
+            UnassignedPolicyDto::Allow => UnassignedPolicy::Allow,
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq)]
@@ -187,17 +273,54 @@ pub enum DistanceDto {
 impl ProblemDto {
     /// The wire form of a problem, with every id spelled out in the form it was given.
     pub fn from_problem(problem: &Problem, options: Option<OptionsDto>) -> ProblemDto {
+        let fleet = problem.fleet();
         ProblemDto {
             agents: (0..problem.agents().len())
-                .map(|g| AgentDto {
-                    id: Some(Id::of_agent(problem, g)),
-                    depot: problem.agents()[g].depot,
+                .map(|g| {
+                    let mut a = AgentDto {
+                        id: Some(Id::of_agent(problem, g)),
+                        depot: problem.agents()[g].depot,
+                        ..AgentDto::default()
+                    };
+                    if let Some(spec) = fleet.map(|f| &f.agents[g]) {
+                        match spec.start {
+                            Some(Place::Point(p)) => a.start = Some(p),
+                            Some(Place::Row(r)) => a.start_index = Some(r as u64),
+                            None => {}
+                        }
+                        match spec.end {
+                            End::Depot => {}
+                            End::Open => a.end = Some(EndDto::Word(EndWord::Open)),
+                            End::At(Place::Point(p)) => a.end = Some(EndDto::Point(p)),
+                            End::At(Place::Row(r)) => a.end_index = Some(r as u64),
+                        }
+                        a.speed = (spec.speed != 1.0).then_some(spec.speed);
+                        a.service_factor =
+                            (spec.service_factor != 1.0).then_some(spec.service_factor);
+                        a.max_tasks = spec.max_tasks.map(|m| m as u64);
+                        a.max_distance = spec.max_distance;
+                        a.max_duration = spec.max_duration;
+                        a.skills = (!spec.skills.is_empty()).then(|| spec.skills.clone());
+                    }
+                    a
                 })
                 .collect(),
             tasks: (0..problem.tasks().len())
-                .map(|i| TaskDto {
-                    id: Some(Id::of_task(problem, i)),
-                    location: problem.tasks()[i].location,
+                .map(|i| {
+                    let mut t = TaskDto {
+                        id: Some(Id::of_task(problem, i)),
+                        location: problem.tasks()[i].location,
+                        ..TaskDto::default()
+                    };
+                    if let Some(spec) = fleet.map(|f| &f.tasks[i]) {
+                        t.service = (spec.service != 0.0).then_some(spec.service);
+                        t.skills = (!spec.skills.is_empty()).then(|| spec.skills.clone());
+                        t.agents = spec
+                            .agents
+                            .as_ref()
+                            .map(|l| l.iter().map(|&g| Id::of_agent(problem, g)).collect());
+                    }
+                    t
                 })
                 .collect(),
             options,

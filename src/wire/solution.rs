@@ -11,7 +11,7 @@ use super::Id;
 use mtsp_solver::Distance;
 use mtsp_solver::Problem;
 use mtsp_solver::{Progress, StopReason};
-use mtsp_solver::{Route, Solution};
+use mtsp_solver::{Reason, ReasonCode, Route, RouteDetail, Solution, Stop, Unassigned};
 
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 pub struct ProgressDto {
@@ -48,7 +48,51 @@ pub struct RouteDto {
     /// Obstacle problems only: the walk's waypoints, depot to depot.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub path: Option<Vec<[f64; 2]>>,
+    /// Fleet problems only: start → tasks → end (nothing after the last task when open).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub distance: Option<f64>,
+    /// Fleet problems only: `distance / speed`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub travel_time: Option<f64>,
+    /// Fleet problems only: Σ service × service_factor; `cost = travel_time + service_time`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub service_time: Option<f64>,
+    /// Fleet problems only: per stop, when the agent arrives and leaves.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub schedule: Option<Vec<StopDto>>,
 }
+
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+pub struct StopDto {
+    pub task: Id,
+    pub arrival: f64,
+    pub departure: f64,
+}
+
+/// A task the plan leaves out, and why (fleet problems).
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+pub struct UnassignedDto {
+    pub task: Id,
+    pub reasons: Vec<ReasonDto>,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+pub struct ReasonDto {
+    /// `max_distance`, `max_duration`, `max_tasks`, `skills`, `not_allowed` or `no_room`.
+    pub code: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub agent: Option<Id>,
+    pub detail: String,
+}
+
+const CODES: [ReasonCode; 6] = [
+    ReasonCode::MaxDistance,
+    ReasonCode::MaxDuration,
+    ReasonCode::MaxTasks,
+    ReasonCode::Skills,
+    ReasonCode::NotAllowed,
+    ReasonCode::NoRoom,
+];
 
 impl RouteDto {
     /// The route in the problem's ids; its waypoints only with `path` (obstacle solutions).
@@ -58,6 +102,19 @@ impl RouteDto {
             tasks: r.tasks.iter().map(|&t| Id::of_task(problem, t)).collect(),
             cost: r.cost,
             path: path.then(|| r.path.clone()),
+            distance: r.detail.as_ref().map(|d| d.distance),
+            travel_time: r.detail.as_ref().map(|d| d.travel_time),
+            service_time: r.detail.as_ref().map(|d| d.service_time),
+            schedule: r.detail.as_ref().map(|d| {
+                d.schedule
+                    .iter()
+                    .map(|s| StopDto {
+                        task: Id::of_task(problem, s.task),
+                        arrival: s.arrival,
+                        departure: s.departure,
+                    })
+                    .collect()
+            }),
         }
     }
 }
@@ -102,6 +159,9 @@ pub struct SolutionDto {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gap: Option<f64>,
     pub convergence: Vec<ProgressDto>,
+    /// Fleet problems only: the tasks no route serves, with reasons (empty when all are).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub unassigned: Option<Vec<UnassignedDto>>,
 }
 
 impl SolutionDto {
@@ -130,6 +190,23 @@ impl SolutionDto {
             lower_bound: s.lower_bound,
             gap: s.gap(),
             convergence: s.convergence.iter().map(ProgressDto::from).collect(),
+            unassigned: problem.fleet().map(|_| {
+                s.unassigned
+                    .iter()
+                    .map(|u| UnassignedDto {
+                        task: Id::of_task(problem, u.task),
+                        reasons: u
+                            .reasons
+                            .iter()
+                            .map(|r| ReasonDto {
+                                code: r.code.as_str().to_string(),
+                                agent: r.agent.map(|g| Id::of_agent(problem, g)),
+                                detail: r.detail.clone(),
+                            })
+                            .collect(),
+                    })
+                    .collect()
+            }),
         }
     }
 
@@ -162,12 +239,62 @@ impl SolutionDto {
                         .ok_or_else(|| format!("unknown task {t:?}"))
                 })
                 .collect::<Result<Vec<_>, _>>()?;
+            let detail = match (r.distance, r.travel_time, r.service_time, &r.schedule) {
+                (Some(distance), Some(travel_time), Some(service_time), Some(schedule)) => {
+                    Some(RouteDetail {
+                        distance,
+                        travel_time,
+                        service_time,
+                        schedule: schedule
+                            .iter()
+                            .map(|s| {
+                                Ok(Stop {
+                                    task: *task_ix
+                                        .get(s.task.as_str())
+                                        .ok_or_else(|| format!("unknown task {:?}", s.task))?,
+                                    arrival: s.arrival,
+                                    departure: s.departure,
+                                })
+                            })
+                            .collect::<Result<Vec<_>, String>>()?,
+                    })
+                }
+                _ => None,
+            };
             routes.push(Route {
                 agent,
                 tasks,
                 cost: r.cost,
                 path: r.path.clone().unwrap_or_default(),
+                detail,
             });
+        }
+        let mut unassigned = Vec::new();
+        for u in self.unassigned.iter().flatten() {
+            let task = *task_ix
+                .get(u.task.as_str())
+                .ok_or_else(|| format!("unknown task {:?}", u.task))?;
+            let mut reasons = Vec::new();
+            for r in &u.reasons {
+                let code = CODES
+                    .into_iter()
+                    .find(|c| c.as_str() == r.code)
+                    .ok_or_else(|| format!("unknown reason code {:?}", r.code))?;
+                let agent = match &r.agent {
+                    Some(a) => Some(
+                        *agent_ix
+                            .get(a.as_str())
+                            .ok_or_else(|| format!("unknown agent {a:?}"))?,
+                    ),
+                    None => None,
+                };
+                reasons.push(Reason {
+                    code,
+                    agent,
+                    detail: r.detail.clone(),
+                });
+            }
+            unassigned.push(Unassigned { task, reasons });
         }
         Ok(Solution {
             routes,
@@ -179,6 +306,7 @@ impl SolutionDto {
             stop_reason: StopReason::Converged,
             convergence: Vec::new(),
             lower_bound: self.lower_bound,
+            unassigned,
         })
     }
 }

@@ -4,8 +4,8 @@
 use std::fmt;
 
 use crate::metric::Distance;
-use crate::model::problem::Problem;
-use crate::model::solution::Solution;
+use crate::model::problem::{End, Fleet, Place, Problem};
+use crate::model::solution::{Route, Solution};
 
 /// Relative tolerance on reported costs; clients recompute them to this precision.
 const COST_TOLERANCE: f64 = 1e-9;
@@ -61,6 +61,36 @@ pub enum Fault {
         cost: Cost,
         reported: f64,
         actual: f64,
+    },
+    /// Fleet problems: a route breaks one of its agent's limits (`max_tasks`, `max_distance`,
+    /// `max_duration`) or a part of its cost split is missing or wrong (`distance`,
+    /// `travel_time`, `service_time`, `detail`).
+    Limit {
+        route: usize,
+        limit: &'static str,
+        value: f64,
+        max: f64,
+    },
+    Detail {
+        route: usize,
+        field: &'static str,
+        reported: f64,
+        actual: f64,
+    },
+    /// Fleet problems: the agent lacks a skill the task needs, or is not in its agents list.
+    NotEligible {
+        route: usize,
+        task: usize,
+    },
+    /// Fleet problems: a schedule entry that does not match the route's visits and times.
+    Schedule {
+        route: usize,
+        stop: usize,
+    },
+    /// A task listed as unassigned that is not in the problem, or unassigned in a problem
+    /// without fleet fields.
+    NoSuchUnassigned {
+        task: usize,
     },
     /// Obstacle problems: an idle agent with waypoints.
     IdlePath {
@@ -122,6 +152,33 @@ impl fmt::Display for Fault {
                 f,
                 "total_cost is {reported} but the routes add up to {actual}"
             ),
+            Fault::Limit {
+                route,
+                limit,
+                value,
+                max,
+            } => write!(
+                f,
+                "route {route}: {limit} is {value}, above the agent's {max}"
+            ),
+            Fault::Detail {
+                route,
+                field,
+                reported,
+                actual,
+            } => write!(
+                f,
+                "route {route}: {field} is {reported} but should be {actual}"
+            ),
+            Fault::NotEligible { route, task } => {
+                write!(f, "route {route}: the agent may not serve task {task}")
+            }
+            Fault::Schedule { route, stop } => {
+                write!(f, "route {route}: schedule entry {stop} is wrong")
+            }
+            Fault::NoSuchUnassigned { task } => {
+                write!(f, "unassigned task {task} cannot be listed")
+            }
             Fault::IdlePath { route } => write!(f, "route {route}: an idle agent has a path"),
             Fault::PathEnds { route } => write!(
                 f,
@@ -194,11 +251,25 @@ pub fn check(problem: &Problem, solution: &Solution) -> Vec<Fault> {
                 ));
                 route.path.windows(2).map(|w| segment(w[0], w[1])).sum()
             }
-            _ => closed_walk_length(problem, route.agent, &route.tasks),
+            _ => match problem.fleet() {
+                Some(fleet) => {
+                    let (cost, found) = fleet_faults(problem, fleet, ri, route);
+                    faults.extend(found);
+                    cost
+                }
+                None => closed_walk_length(problem, route.agent, &route.tasks),
+            },
         };
         faults.extend(cost_fault(Cost::Route(ri), route.cost, cost));
         max = max.max(cost);
         total += cost;
+    }
+    for u in &solution.unassigned {
+        if u.task >= n || problem.fleet().is_none() {
+            faults.push(Fault::NoSuchUnassigned { task: u.task });
+        } else {
+            served[u.task] += 1;
+        }
     }
     for (t, &times) in served.iter().enumerate() {
         if times != 1 {
@@ -259,6 +330,146 @@ fn closed_walk_length(problem: &Problem, agent: usize, tasks: &[usize]) -> f64 {
         at = k + t;
     }
     length + hop(at, agent)
+}
+
+/// A place a fleet route passes: a point, or a matrix row.
+#[derive(Clone, Copy, PartialEq)]
+enum Spot {
+    Point([f64; 2]),
+    Row(usize),
+}
+
+/// A fleet route's duration recomputed from the problem alone, with every fault of its limits,
+/// eligibility, cost split and schedule.
+fn fleet_faults(problem: &Problem, fleet: &Fleet, ri: usize, route: &Route) -> (f64, Vec<Fault>) {
+    let mut faults = Vec::new();
+    let k = problem.agents().len();
+    let g = route.agent;
+    let spec = &fleet.agents[g];
+    let matrix = match problem.distance() {
+        Distance::Matrix(m) => Some(m),
+        _ => None,
+    };
+    let node = |i: usize| match matrix {
+        Some(_) => Spot::Row(i),
+        None if i < k => Spot::Point(problem.agents()[i].depot),
+        None => Spot::Point(problem.tasks()[i - k].location),
+    };
+    let place = |p: Place| match p {
+        Place::Point(q) => Spot::Point(q),
+        Place::Row(r) => Spot::Row(r),
+    };
+    let hop = |a: Spot, b: Spot| -> f64 {
+        match (a, b, matrix) {
+            (Spot::Row(x), Spot::Row(y), Some(m)) => m.get(x, y),
+            (Spot::Point(p), Spot::Point(q), None) => match problem.distance() {
+                Distance::Geographic => great_circle(p, q),
+                _ => (p[0] - q[0]).hypot(p[1] - q[1]),
+            },
+            _ => f64::NAN,
+        }
+    };
+    let start = spec.start.map_or(node(g), place);
+    let end = match spec.end {
+        End::Depot => Some(node(g)),
+        End::Open => None,
+        End::At(p) => Some(place(p)),
+    };
+    let mut distance = 0.0;
+    let mut time = 0.0;
+    let mut service = 0.0;
+    let mut at = start;
+    let schedule = route
+        .detail
+        .as_ref()
+        .map(|d| &d.schedule[..])
+        .unwrap_or(&[]);
+    if route.detail.is_some() && schedule.len() != route.tasks.len() {
+        faults.push(Fault::Schedule {
+            route: ri,
+            stop: schedule.len().min(route.tasks.len()),
+        });
+    }
+    for (i, &t) in route.tasks.iter().enumerate() {
+        let task = &fleet.tasks[t];
+        if task.agents.as_ref().is_some_and(|l| !l.contains(&g))
+            || !task.skills.iter().all(|s| spec.skills.contains(s))
+        {
+            faults.push(Fault::NotEligible { route: ri, task: t });
+        }
+        let here = node(k + t);
+        let leg = hop(at, here);
+        distance += leg;
+        time += leg / spec.speed;
+        let arrival = time;
+        let serve = task.service * spec.service_factor;
+        service += serve;
+        time += serve;
+        if let Some(stop) = schedule.get(i) {
+            if stop.task != t || !close(stop.arrival, arrival) || !close(stop.departure, time) {
+                faults.push(Fault::Schedule { route: ri, stop: i });
+            }
+        }
+        at = here;
+    }
+    match end {
+        Some(e) if !route.tasks.is_empty() => distance += hop(at, e),
+        Some(e) if e != start => distance += hop(start, e),
+        _ => {}
+    }
+    let travel = distance / spec.speed;
+    let cost = travel + service;
+    match &route.detail {
+        None => faults.push(Fault::Detail {
+            route: ri,
+            field: "detail",
+            reported: f64::NAN,
+            actual: cost,
+        }),
+        Some(d) => {
+            for (field, reported, actual) in [
+                ("distance", d.distance, distance),
+                ("travel_time", d.travel_time, travel),
+                ("service_time", d.service_time, service),
+            ] {
+                if !close(reported, actual) {
+                    faults.push(Fault::Detail {
+                        route: ri,
+                        field,
+                        reported,
+                        actual,
+                    });
+                }
+            }
+        }
+    }
+    let over = |value: f64, max: f64| value > max + COST_TOLERANCE * max.abs().max(1.0);
+    if let Some(max) = spec.max_tasks {
+        if route.tasks.len() > max {
+            faults.push(Fault::Limit {
+                route: ri,
+                limit: "max_tasks",
+                value: route.tasks.len() as f64,
+                max: max as f64,
+            });
+        }
+    }
+    for (limit, value, max) in [
+        ("max_distance", distance, spec.max_distance),
+        ("max_duration", cost, spec.max_duration),
+    ] {
+        if let Some(max) = max {
+            if over(value, max) {
+                faults.push(Fault::Limit {
+                    route: ri,
+                    limit,
+                    value,
+                    max,
+                });
+            }
+        }
+    }
+    (cost, faults)
 }
 
 /// The haversine distance in metres between `[longitude, latitude]` points in degrees, on the

@@ -26,6 +26,7 @@
 mod bound;
 mod check;
 mod construct;
+mod fleet;
 mod improve;
 pub mod metric;
 mod model;
@@ -37,10 +38,14 @@ mod search;
 mod tour;
 
 pub use check::{check, Cost, Fault};
+pub use fleet::{stranded, unservable};
 pub use metric::{Distance, Matrix, Metric};
-pub use model::problem::{Agent, FieldError, FieldPath, Problem, ProblemError, Task};
-pub use model::solution::{Route, Solution};
-pub use options::{Algorithm, Options};
+pub use model::problem::{
+    Agent, AgentSpec, End, FieldError, FieldPath, Fleet, Place, Problem, ProblemError, Task,
+    TaskSpec,
+};
+pub use model::solution::{Reason, ReasonCode, Route, RouteDetail, Solution, Stop, Unassigned};
+pub use options::{Algorithm, Options, UnassignedPolicy};
 pub use progress::{Control, Observer, Phase, Progress, Silent, StopReason, StopSignal};
 
 use metric::{Euclid, Geographic, Table, UserMatrix};
@@ -64,6 +69,9 @@ pub fn solve(
         (a, b) => a.or(b),
     };
     let watch = RunControl::new(cut_off, options.max_passes, observer, stop);
+    if let Some(f) = problem.fleet() {
+        return fleet::solve(problem, f, options, watch);
+    }
     match problem.distance() {
         Distance::Euclidean => {
             let euclid = Euclid::new(problem.points());

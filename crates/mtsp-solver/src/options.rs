@@ -21,6 +21,16 @@ impl Algorithm {
     }
 }
 
+/// What a fleet plan may do with a task no agent can fit.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum UnassignedPolicy {
+    /// A task no agent can serve even alone is refused before solving (the default).
+    #[default]
+    Forbid,
+    /// Serve the most tasks possible; the solution lists the rest with reasons.
+    Allow,
+}
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct Options {
     pub algorithm: Algorithm,
@@ -39,6 +49,7 @@ pub struct Options {
     pub iterations: Option<u64>,
     /// Improvement workers; default: the cores rayon sees.
     pub threads: Option<usize>,
+    pub unassigned: UnassignedPolicy,
 }
 
 impl Default for Options {
@@ -52,6 +63,7 @@ impl Default for Options {
             max_passes: None,
             iterations: None,
             threads: None,
+            unassigned: UnassignedPolicy::Forbid,
         }
     }
 }

@@ -170,6 +170,7 @@ fn finish(
             tasks: tour.iter().map(|&t| t as usize - k).collect(),
             cost: tour::tour_cost(m, g, tour),
             path: Vec::new(),
+            detail: None,
         })
         .collect();
     let loads = RouteCosts::new(routes.iter().map(|r| r.cost).collect());
@@ -184,6 +185,7 @@ fn finish(
         elapsed: watch.elapsed(),
         stop_reason,
         lower_bound,
+        unassigned: Vec::new(),
         convergence: watch.into_curve(),
     }
 }

@@ -25,6 +25,76 @@ pub struct Task {
     pub location: [f64; 2],
 }
 
+/// Where a route starts or ends when it is not the depot: a point (plane or `[lon, lat]`), or
+/// for matrix problems a row of the matrix (extra rows come after the tasks').
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Place {
+    Point([f64; 2]),
+    Row(usize),
+}
+
+/// Where a route ends.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum End {
+    /// Back at the depot (today's behaviour).
+    #[default]
+    Depot,
+    /// At its last task: nothing is paid after it.
+    Open,
+    At(Place),
+}
+
+/// What makes one agent unlike another: where it starts and ends, how fast it moves, how long
+/// its service takes, its limits and its skills. The default is today's agent: depot to depot,
+/// speed 1, no service scaling, no limits, no skills.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AgentSpec {
+    pub start: Option<Place>,
+    pub end: End,
+    /// Distance units per time unit; positive and finite.
+    pub speed: f64,
+    /// Multiplies every task's service time for this agent; finite and at least 0.
+    pub service_factor: f64,
+    pub max_tasks: Option<usize>,
+    pub max_distance: Option<f64>,
+    pub max_duration: Option<f64>,
+    pub skills: Vec<String>,
+}
+
+impl Default for AgentSpec {
+    fn default() -> AgentSpec {
+        AgentSpec {
+            start: None,
+            end: End::Depot,
+            speed: 1.0,
+            service_factor: 1.0,
+            max_tasks: None,
+            max_distance: None,
+            max_duration: None,
+            skills: Vec::new(),
+        }
+    }
+}
+
+/// What one task asks of its agent: time spent there, skills, and which agents may serve it.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct TaskSpec {
+    /// Time at the task, finite and at least 0.
+    pub service: f64,
+    /// The agent must have all of them.
+    pub skills: Vec<String>,
+    /// The agents (by index) allowed to serve it; `None` is every agent.
+    pub agents: Option<Vec<usize>>,
+}
+
+/// The heterogeneous-fleet fields of a problem, one spec per agent and per task. A problem
+/// without it (`Problem::fleet` is `None`) is solved exactly as before these fields existed.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct Fleet {
+    pub agents: Vec<AgentSpec>,
+    pub tasks: Vec<TaskSpec>,
+}
+
 /// A step in the path to a field of the problem's input form.
 ///
 /// A key is usually one of the schema's own names (borrowed, no allocation), but it may be any
@@ -140,6 +210,7 @@ pub struct Problem {
     /// compares ids, as text, but a caller who sent `7` expects `7` back, not `"7"`. Empty when
     /// every id is text.
     integer_ids: Vec<bool>,
+    fleet: Option<Fleet>,
 }
 
 impl Problem {
@@ -150,13 +221,35 @@ impl Problem {
         tasks: Vec<Task>,
         distance: Distance,
     ) -> Result<Problem, ProblemError> {
+        Problem::with_fleet(agents, tasks, distance, None)
+    }
+
+    /// `new` with the heterogeneous-fleet fields: their points are checked like depots (finite,
+    /// in range, not inside a polygon), their matrix rows must exist, speeds must be positive.
+    /// With a matrix, rows past the tasks' are allowed only as some agent's start or end.
+    pub fn with_fleet(
+        agents: Vec<Agent>,
+        tasks: Vec<Task>,
+        distance: Distance,
+        fleet: Option<Fleet>,
+    ) -> Result<Problem, ProblemError> {
         let mut errors = Problem::check_members(&agents, &tasks);
+        if let Some(f) = &fleet {
+            errors.extend(f.check(&agents, &tasks, &distance));
+            errors.truncate(MAX_REPORTED_ERRORS);
+        }
+        let extra_rows = match (&fleet, &distance) {
+            (Some(f), Distance::Matrix(m)) if f.uses_rows() => {
+                m.size().saturating_sub(agents.len() + tasks.len())
+            }
+            _ => 0,
+        };
         let mut push = |e: FieldError| {
             if errors.len() < MAX_REPORTED_ERRORS {
                 errors.push(e);
             }
         };
-        if let Err(e) = distance.validate(agents.len() + tasks.len()) {
+        if let Err(e) = distance.validate(agents.len() + tasks.len() + extra_rows) {
             e.into_iter().for_each(&mut push);
         }
         if distance == Distance::Geographic {
@@ -211,6 +304,7 @@ impl Problem {
                 tasks,
                 distance,
                 integer_ids: Vec::new(),
+                fleet,
             })
         } else {
             Err(ProblemError { errors })
@@ -301,6 +395,11 @@ impl Problem {
 
     pub fn distance(&self) -> &Distance {
         &self.distance
+    }
+
+    /// The heterogeneous-fleet fields, if the problem has any.
+    pub fn fleet(&self) -> Option<&Fleet> {
+        self.fleet.as_ref()
     }
 
     /// The number of nodes: depots and tasks.

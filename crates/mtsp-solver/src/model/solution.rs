@@ -15,6 +15,68 @@ pub struct Route {
     /// task in order back to the depot, so a robot can follow it; its length is `cost`.
     /// Empty for other metrics and for idle agents.
     pub path: Vec<[f64; 2]>,
+    /// Fleet problems only (`Problem::fleet`): how the cost, a duration, splits, and when each
+    /// stop is reached. `None` for other problems, whose cost is the length.
+    pub detail: Option<RouteDetail>,
+}
+
+/// A fleet route's cost split: `cost = travel_time + service_time`, with
+/// `travel_time = distance / speed`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RouteDetail {
+    /// Start → tasks… → end (nothing after the last task on an open end).
+    pub distance: f64,
+    pub travel_time: f64,
+    pub service_time: f64,
+    /// Per task, in visiting order: when the agent arrives and when it leaves.
+    pub schedule: Vec<Stop>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Stop {
+    pub task: usize,
+    pub arrival: f64,
+    pub departure: f64,
+}
+
+/// Why a task may be left out of a plan.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ReasonCode {
+    MaxDistance,
+    MaxDuration,
+    MaxTasks,
+    Skills,
+    NotAllowed,
+    /// Some agent could serve it alone, but the plan kept no room for it.
+    NoRoom,
+}
+
+impl ReasonCode {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ReasonCode::MaxDistance => "max_distance",
+            ReasonCode::MaxDuration => "max_duration",
+            ReasonCode::MaxTasks => "max_tasks",
+            ReasonCode::Skills => "skills",
+            ReasonCode::NotAllowed => "not_allowed",
+            ReasonCode::NoRoom => "no_room",
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Reason {
+    pub code: ReasonCode,
+    /// The agent the reason is about, if it is about one.
+    pub agent: Option<usize>,
+    pub detail: String,
+}
+
+/// A task the plan does not serve, with why.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Unassigned {
+    pub task: usize,
+    pub reasons: Vec<Reason>,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -43,6 +105,8 @@ pub struct Solution {
     /// inequality holds (Euclidean, geographic, exact obstacle paths), 2 × the distance from the
     /// farthest task to its nearest depot. See the `bound` module for the proofs.
     pub lower_bound: Option<f64>,
+    /// Fleet problems only: the tasks no route serves (by task index), with reasons.
+    pub unassigned: Vec<Unassigned>,
 }
 
 impl Solution {

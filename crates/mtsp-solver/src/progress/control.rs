@@ -207,6 +207,7 @@ fn routes(tours: &[Vec<u32>], costs: &[f64]) -> Vec<Route> {
             tasks: tour.iter().map(|&node| node as usize - k).collect(),
             cost,
             path: Vec::new(),
+            detail: None,
         })
         .collect()
 }
@@ -245,6 +246,7 @@ mod tests {
             tasks,
             cost,
             path: Vec::new(),
+            detail: None,
         };
         let expected = vec![
             route(0, vec![2, 0], 5.0),

@@ -64,6 +64,7 @@ fn unbuilt(problem: &Problem, paths: Paths, watch: RunControl) -> Solution {
             tasks: Vec::new(),
             cost: 0.0,
             path: Vec::new(),
+            detail: None,
         })
         .collect();
     let tasks: Vec<usize> = (0..n).collect();
@@ -85,6 +86,7 @@ fn unbuilt(problem: &Problem, paths: Paths, watch: RunControl) -> Solution {
         elapsed: watch.elapsed(),
         stop_reason: StopReason::Cancelled,
         lower_bound: None,
+        unassigned: Vec::new(),
         convergence: watch.into_curve(),
     }
 }

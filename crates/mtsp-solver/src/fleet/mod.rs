@@ -1,0 +1,480 @@
+//! Heterogeneous fleets: separate starts and ends, open routes, speeds, service times, limits,
+//! skills and allowed agents, and the tasks a plan may leave out.
+//!
+//! A problem without fleet fields never comes here, so its results are exactly what they were
+//! before this module existed. Here, two ideas keep the rest of the solver reusable:
+//!
+//! - `Ends` is a `Metric` in which agent `g`'s node means its start when left and its end when
+//!   entered (an open end costs nothing to enter), and the node to itself is the idle agent's
+//!   start → end leg. Every tour routine (2-opt, Or-opt, Held–Karp) then measures a route's
+//!   distance from start to end unchanged.
+//! - `Rules` turns a distance into a duration per agent (`distance / speed + Σ service ×
+//!   service_factor`) and answers the limit and eligibility questions in O(1). Since a route's
+//!   order changes only its distance, the tour routines' shortest order is also its shortest
+//!   duration, and shortening a route never breaks a limit.
+
+pub(crate) mod bound;
+mod search;
+
+use std::sync::Arc;
+
+use crate::metric::{Euclid, Geographic, Metric, UserMatrix};
+use crate::model::problem::{End, FieldError, FieldPath, Fleet, Place, Problem};
+use crate::model::solution::{Reason, ReasonCode, Solution};
+use crate::options::Options;
+use crate::progress::control::RunControl;
+use crate::Distance;
+
+/// A metric over the solver's nodes (depots, then tasks) whose agent nodes stand for each
+/// agent's start (as a source) and end (as a destination), over a base metric that also holds
+/// the extra start and end points after the tasks.
+pub(crate) struct Ends<'a, M: Metric> {
+    base: &'a M,
+    k: usize,
+    start: Vec<usize>,
+    /// The base node each agent ends at; `None` for an open end.
+    end: Vec<Option<usize>>,
+    idle: Vec<f64>,
+    symmetric: bool,
+}
+
+impl<'a, M: Metric> Ends<'a, M> {
+    pub fn new(base: &'a M, k: usize, start: Vec<usize>, end: Vec<Option<usize>>) -> Self {
+        let idle = (0..k)
+            .map(|g| match end[g] {
+                None => 0.0,
+                Some(e) if e == start[g] => 0.0,
+                Some(e) => base.dist(start[g], e),
+            })
+            .collect();
+        let symmetric = base.symmetric() && (0..k).all(|g| start[g] == g && end[g] == Some(g));
+        Ends {
+            base,
+            k,
+            start,
+            end,
+            idle,
+            symmetric,
+        }
+    }
+
+    /// What agent `g` travels with no task: start → end (0 with an open end or one place).
+    pub fn idle(&self, g: usize) -> f64 {
+        self.idle[g]
+    }
+
+    pub fn is_open(&self, g: usize) -> bool {
+        self.end[g].is_none()
+    }
+}
+
+impl<M: Metric> Metric for Ends<'_, M> {
+    #[inline]
+    fn dist(&self, from: usize, to: usize) -> f64 {
+        let k = self.k;
+        if from < k && from == to {
+            return self.idle[from];
+        }
+        let a = if from < k { self.start[from] } else { from };
+        let b = if to < k {
+            match self.end[to] {
+                Some(e) => e,
+                None => return 0.0,
+            }
+        } else {
+            to
+        };
+        self.base.dist(a, b)
+    }
+
+    /// Only when every route starts and ends at its depot: an agent node is then the same place
+    /// both ways, and reversing a stretch of tasks costs nothing on a symmetric base.
+    fn symmetric(&self) -> bool {
+        self.symmetric
+    }
+}
+
+/// Per agent and per task, what turns distances into durations and what limits a route.
+pub(crate) struct Rules {
+    k: usize,
+    speed: Vec<f64>,
+    factor: Vec<f64>,
+    service: Vec<f64>,
+    max_tasks: Vec<usize>,
+    max_distance: Vec<f64>,
+    max_duration: Vec<f64>,
+    /// Row-major n × k: whether agent g may serve task t by skills and allowed lists; empty
+    /// when every agent may serve every task.
+    allowed: Vec<bool>,
+    /// Row-major n × k: why agent g may not serve task t, if it may not.
+    refusal: Vec<Option<ReasonCode>>,
+}
+
+impl Rules {
+    pub fn new(fleet: &Fleet, k: usize) -> Rules {
+        let n = fleet.tasks.len();
+        let restricted = fleet
+            .tasks
+            .iter()
+            .any(|t| !t.skills.is_empty() || t.agents.is_some());
+        let mut refusal = Vec::new();
+        if restricted {
+            refusal = vec![None; n * k];
+            for (t, spec) in fleet.tasks.iter().enumerate() {
+                for (g, a) in fleet.agents.iter().enumerate() {
+                    let code = if spec.agents.as_ref().is_some_and(|l| !l.contains(&g)) {
+                        Some(ReasonCode::NotAllowed)
+                    } else if !spec.skills.iter().all(|s| a.skills.contains(s)) {
+                        Some(ReasonCode::Skills)
+                    } else {
+                        None
+                    };
+                    refusal[t * k + g] = code;
+                }
+            }
+        }
+        Rules {
+            k,
+            speed: fleet.agents.iter().map(|a| a.speed).collect(),
+            factor: fleet.agents.iter().map(|a| a.service_factor).collect(),
+            service: fleet.tasks.iter().map(|t| t.service).collect(),
+            max_tasks: fleet
+                .agents
+                .iter()
+                .map(|a| a.max_tasks.unwrap_or(usize::MAX))
+                .collect(),
+            max_distance: fleet
+                .agents
+                .iter()
+                .map(|a| a.max_distance.unwrap_or(f64::INFINITY))
+                .collect(),
+            max_duration: fleet
+                .agents
+                .iter()
+                .map(|a| a.max_duration.unwrap_or(f64::INFINITY))
+                .collect(),
+            allowed: refusal.iter().map(|r| r.is_none()).collect(),
+            refusal,
+        }
+    }
+
+    /// Returns true if agent `g` may serve task node `t` by skills and allowed lists.
+    #[inline]
+    pub fn may_serve(&self, g: usize, t: usize) -> bool {
+        self.allowed.is_empty() || self.allowed[(t - self.k) * self.k + g]
+    }
+
+    /// The service time of task node `t` for agent `g`.
+    #[inline]
+    pub fn serve(&self, g: usize, t: usize) -> f64 {
+        self.service[t - self.k] * self.factor[g]
+    }
+
+    /// The duration of a route of agent `g` with this distance and service time.
+    #[inline]
+    pub fn duration(&self, g: usize, distance: f64, service: f64) -> f64 {
+        distance / self.speed[g] + service
+    }
+
+    /// Returns true if a route of agent `g` with `tasks` tasks, this distance and this duration
+    /// keeps every limit.
+    #[inline]
+    pub fn fits(&self, g: usize, tasks: usize, distance: f64, duration: f64) -> bool {
+        tasks <= self.max_tasks[g]
+            && distance <= self.max_distance[g]
+            && duration <= self.max_duration[g]
+    }
+
+    /// Why agent `g` cannot serve task node `t` even alone, given a lower bound `distance` on
+    /// the length of any route of `g` through `t`; `None` if it might.
+    pub fn alone(&self, g: usize, t: usize, distance: f64) -> Option<Reason> {
+        let i = t - self.k;
+        if let Some(code) = self.refusal.get(i * self.k + g).copied().flatten() {
+            let detail = match code {
+                ReasonCode::NotAllowed => "not in the task's agents".to_string(),
+                _ => "lacks a skill the task needs".to_string(),
+            };
+            return Some(Reason {
+                code,
+                agent: Some(g),
+                detail,
+            });
+        }
+        let duration = self.duration(g, distance, self.serve(g, t));
+        let (code, detail) = if self.max_tasks[g] == 0 {
+            (ReasonCode::MaxTasks, "max_tasks is 0".to_string())
+        } else if distance > self.max_distance[g] {
+            (
+                ReasonCode::MaxDistance,
+                format!("alone: {distance} > {}", self.max_distance[g]),
+            )
+        } else if duration > self.max_duration[g] {
+            (
+                ReasonCode::MaxDuration,
+                format!("alone: {duration} > {}", self.max_duration[g]),
+            )
+        } else {
+            return None;
+        };
+        Some(Reason {
+            code,
+            agent: Some(g),
+            detail,
+        })
+    }
+}
+
+/// What the fleet search works on: the base metric wrapped in `Ends`, the rules, and for each
+/// task and agent a lower bound on the distance of any route of that agent through that task.
+pub(crate) struct Setting<'a, M: Metric> {
+    pub ends: Ends<'a, M>,
+    pub rules: Rules,
+    pub k: usize,
+    pub n: usize,
+    /// Whether the base metric obeys the triangle inequality.
+    pub triangle: bool,
+    /// Per task (node − k), the least distance into it from any task; per task the least out.
+    min_in: Vec<f64>,
+    min_out: Vec<f64>,
+}
+
+impl<'a, M: Metric> Setting<'a, M> {
+    pub fn new(ends: Ends<'a, M>, rules: Rules, k: usize, n: usize, triangle: bool) -> Self {
+        let (mut min_in, mut min_out) = (Vec::new(), Vec::new());
+        if !triangle {
+            min_in = vec![f64::INFINITY; n];
+            min_out = vec![f64::INFINITY; n];
+            for (a, out) in min_out.iter_mut().enumerate() {
+                for (b, into) in min_in.iter_mut().enumerate() {
+                    if a != b {
+                        let d = ends.dist(k + a, k + b);
+                        *out = out.min(d);
+                        *into = into.min(d);
+                    }
+                }
+            }
+        }
+        Setting {
+            ends,
+            rules,
+            k,
+            n,
+            triangle,
+            min_in,
+            min_out,
+        }
+    }
+
+    /// A lower bound on the distance of any route of agent `g` that serves task node `t`:
+    /// start → t → end where the triangle inequality holds, else the cheapest way into `t`
+    /// plus the cheapest way out (the route enters it once and leaves it once).
+    pub fn through(&self, g: usize, t: usize) -> f64 {
+        let e = &self.ends;
+        if self.triangle {
+            return e.dist(g, t) + e.dist(t, g);
+        }
+        let i = t - self.k;
+        let into = e.dist(g, t).min(self.min_in[i]);
+        let out = if e.is_open(g) {
+            0.0
+        } else {
+            e.dist(t, g).min(self.min_out[i])
+        };
+        into + out
+    }
+
+    /// Why no agent can serve task node `t`, one reason per agent, or `None` if one might.
+    pub fn unservable(&self, t: usize) -> Option<Vec<Reason>> {
+        let mut reasons = Vec::new();
+        for g in 0..self.k {
+            match self.rules.alone(g, t, self.through(g, t)) {
+                Some(r) => reasons.push(r),
+                None => return None,
+            }
+        }
+        Some(reasons)
+    }
+}
+
+/// The base node numbering of a fleet problem: depots, tasks, then the extra start and end
+/// points (points problems), with each agent's start node and end node (`None` when open).
+fn layout(problem: &Problem, fleet: &Fleet) -> (Vec<[f64; 2]>, Vec<usize>, Vec<Option<usize>>) {
+    let mut points = problem.points();
+    let node = |p: Place, points: &mut Vec<[f64; 2]>| match p {
+        Place::Row(r) => r,
+        Place::Point(q) => {
+            points.push(q);
+            points.len() - 1
+        }
+    };
+    let mut start = Vec::new();
+    let mut end = Vec::new();
+    for (g, a) in fleet.agents.iter().enumerate() {
+        start.push(a.start.map_or(g, |p| node(p, &mut points)));
+        end.push(match a.end {
+            End::Depot => Some(g),
+            End::Open => None,
+            End::At(p) => Some(node(p, &mut points)),
+        });
+    }
+    (points, start, end)
+}
+
+/// The tasks of `problem` that no agent can serve even alone, each as a fault at its pointer
+/// naming the first reason: what `options.unassigned: "forbid"` refuses before solving. Empty
+/// for a problem without fleet fields or with obstacle distances.
+pub fn unservable(problem: &Problem) -> Vec<FieldError> {
+    infeasible(problem).1
+}
+
+/// The agents of `problem` whose start → end leg alone breaks their `max_distance` or
+/// `max_duration`: no plan keeps their limits, so such a problem is refused whatever the
+/// `unassigned` policy.
+pub fn stranded(problem: &Problem) -> Vec<FieldError> {
+    infeasible(problem).0
+}
+
+fn infeasible(problem: &Problem) -> (Vec<FieldError>, Vec<FieldError>) {
+    let Some(fleet) = problem.fleet() else {
+        return Default::default();
+    };
+    let k = problem.agents().len();
+    let n = problem.tasks().len();
+    let (points, start, end) = layout(problem, fleet);
+    match problem.distance() {
+        Distance::Euclidean => {
+            let base = Euclid::new(points);
+            faults(&base, fleet, k, n, start, end, true)
+        }
+        Distance::Geographic => {
+            let base = Geographic::new(&points);
+            faults(&base, fleet, k, n, start, end, true)
+        }
+        Distance::Matrix(m) => {
+            let base = UserMatrix::new(Arc::clone(m));
+            faults(&base, fleet, k, n, start, end, false)
+        }
+        Distance::Obstacles(_) => Default::default(),
+    }
+}
+
+fn faults<M: Metric>(
+    base: &M,
+    fleet: &Fleet,
+    k: usize,
+    n: usize,
+    start: Vec<usize>,
+    end: Vec<Option<usize>>,
+    triangle: bool,
+) -> (Vec<FieldError>, Vec<FieldError>) {
+    let setting = Setting::new(
+        Ends::new(base, k, start, end),
+        Rules::new(fleet, k),
+        k,
+        n,
+        triangle,
+    );
+    let mut agents = Vec::new();
+    for g in 0..k {
+        let d = setting.ends.idle(g);
+        let t = setting.rules.duration(g, d, 0.0);
+        let path = FieldPath::new().key("agents").index(g);
+        if d > setting.rules.max_distance[g] {
+            agents.push(FieldError::new(
+                path.key("max_distance"),
+                format!("its start → end leg alone is {d} long, above it"),
+            ));
+        } else if t > setting.rules.max_duration[g] {
+            agents.push(FieldError::new(
+                path.key("max_duration"),
+                format!("its start → end leg alone takes {t}, above it"),
+            ));
+        }
+    }
+    let mut out = Vec::new();
+    for i in 0..n {
+        if let Some(reasons) = setting.unservable(k + i) {
+            let first = &reasons[0];
+            let path = FieldPath::new().key("tasks").index(i);
+            let path = match first.code {
+                ReasonCode::Skills => path.key("skills"),
+                ReasonCode::NotAllowed => path.key("agents"),
+                _ => path,
+            };
+            let agent = first
+                .agent
+                .map_or(String::new(), |g| format!(" agent {g}:"));
+            out.push(FieldError::new(
+                path,
+                format!(
+                    "no agent can serve this task even alone ({}:{agent} {})",
+                    first.code.as_str(),
+                    first.detail
+                ),
+            ));
+            if out.len() >= crate::model::problem::MAX_REPORTED_ERRORS {
+                break;
+            }
+        }
+    }
+    (agents, out)
+}
+
+/// Solves a fleet problem (`lib::solve`'s arm when `Problem::fleet` is set).
+pub(crate) fn solve(
+    problem: &Problem,
+    fleet: &Fleet,
+    options: &Options,
+    watch: RunControl,
+) -> Solution {
+    let k = problem.agents().len();
+    let n = problem.tasks().len();
+    let (points, start, end) = layout(problem, fleet);
+    let rules = Rules::new(fleet, k);
+    match problem.distance() {
+        Distance::Euclidean => {
+            let base = Euclid::new(points.clone());
+            let ends = Ends::new(&base, k, start, end);
+            let setting = Setting::new(ends, rules, k, n, true);
+            search::run(&setting, Some(&points), options, watch)
+        }
+        Distance::Geographic => {
+            let base = Geographic::new(&points);
+            let ends = Ends::new(&base, k, start, end);
+            let setting = Setting::new(ends, rules, k, n, true);
+            search::run(&setting, None, options, watch)
+        }
+        Distance::Matrix(m) => {
+            let base = UserMatrix::new(Arc::clone(m));
+            let ends = Ends::new(&base, k, start, end);
+            let setting = Setting::new(ends, rules, k, n, false);
+            search::run(&setting, None, options, watch)
+        }
+        // Refused when the problem is built (`Fleet::check`).
+        Distance::Obstacles(_) => unreachable!("fleet fields are refused with obstacles"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn agent_nodes_mean_the_start_when_left_and_the_end_when_entered() {
+        // Agent 0: depot (0,0), start (10,0) = node 3, end (0,10) = node 4. Agent 1 open.
+        let pts = vec![[0.0, 0.0], [5.0, 5.0], [3.0, 4.0], [10.0, 0.0], [0.0, 10.0]];
+        let base = Euclid::new(pts);
+        let e = Ends::new(&base, 2, vec![3, 1], vec![Some(4), None]);
+        assert_eq!(e.dist(0, 2), base.dist(3, 2));
+        assert_eq!(e.dist(2, 0), base.dist(2, 4));
+        assert_eq!(e.dist(2, 1), 0.0);
+        assert_eq!(e.dist(1, 2), base.dist(1, 2));
+        assert_eq!(e.idle(0), base.dist(3, 4));
+        assert_eq!(e.dist(0, 0), e.idle(0));
+        assert_eq!(e.idle(1), 0.0);
+        assert!(!e.symmetric());
+        let same = Ends::new(&base, 2, vec![0, 1], vec![Some(0), Some(1)]);
+        assert!(same.symmetric());
+        assert_eq!(same.idle(0), 0.0);
+    }
+}

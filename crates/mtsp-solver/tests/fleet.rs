@@ -1,0 +1,470 @@
+//! Whole solves of random heterogeneous fleets: every new field (starts, ends, open routes,
+//! speeds, service times and factors, limits, skills, allowed agents) over every distance kind
+//! (plane, sphere, metric and non-metric asymmetric matrices), one agent or several, both
+//! algorithms: the checker accepts every plan, nothing panics, and the run is deterministic.
+
+use std::sync::Arc;
+
+use proptest::prelude::*;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use mtsp_solver::{check, solve, stranded, unservable, Agent, AgentSpec, Algorithm, Distance, End};
+use mtsp_solver::{Fleet, Matrix, Options, Place, Problem, ReasonCode, Silent, StopSignal};
+use mtsp_solver::{Task, TaskSpec, UnassignedPolicy};
+
+#[derive(Clone, Copy, Debug)]
+enum Kind {
+    Plane,
+    Sphere,
+    Metric,
+    Hostile,
+}
+
+/// A random fleet problem from `seed`: `k` agents, `n` tasks, distances of `kind`.
+fn problem(seed: u64, k: usize, n: usize, kind: Kind) -> Problem {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let point = |rng: &mut ChaCha8Rng| match kind {
+        Kind::Sphere => [rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)],
+        _ => [rng.random_range(0.0..100.0), rng.random_range(0.0..100.0)],
+    };
+    let agents: Vec<Agent> = (0..k)
+        .map(|g| Agent {
+            id: format!("a{g}"),
+            depot: point(&mut rng),
+        })
+        .collect();
+    let tasks: Vec<Task> = (0..n)
+        .map(|i| Task {
+            id: format!("t{i}"),
+            location: point(&mut rng),
+        })
+        .collect();
+    let matrix = matches!(kind, Kind::Metric | Kind::Hostile);
+    let mut extra: Vec<[f64; 2]> = Vec::new();
+    let place = |rng: &mut ChaCha8Rng, extra: &mut Vec<[f64; 2]>| {
+        let p = point(rng);
+        extra.push(p);
+        if matrix {
+            Place::Row(k + n + extra.len() - 1)
+        } else {
+            Place::Point(p)
+        }
+    };
+    let skills = ["camera", "thermal", "gripper"];
+    let scale = if matches!(kind, Kind::Sphere) {
+        1.0e5
+    } else {
+        1.0
+    };
+    let specs: Vec<AgentSpec> = (0..k)
+        .map(|_| AgentSpec {
+            start: rng.random_bool(0.4).then(|| place(&mut rng, &mut extra)),
+            end: match rng.random_range(0..4) {
+                0 => End::Open,
+                1 => End::At(place(&mut rng, &mut extra)),
+                _ => End::Depot,
+            },
+            speed: [1.0, 1.5, 2.0, 3.0][rng.random_range(0..4)],
+            service_factor: [1.0, 0.5, 2.0][rng.random_range(0..3)],
+            max_tasks: rng.random_bool(0.3).then(|| rng.random_range(0..6)),
+            max_distance: rng
+                .random_bool(0.3)
+                .then(|| rng.random_range(50.0..400.0) * scale),
+            max_duration: rng
+                .random_bool(0.3)
+                .then(|| rng.random_range(50.0..400.0) * scale),
+            skills: skills
+                .iter()
+                .filter(|_| rng.random_bool(0.6))
+                .map(|s| s.to_string())
+                .collect(),
+        })
+        .collect();
+    let task_specs: Vec<TaskSpec> = (0..n)
+        .map(|_| TaskSpec {
+            service: if rng.random_bool(0.5) {
+                rng.random_range(0.0..10.0)
+            } else {
+                0.0
+            },
+            skills: skills
+                .iter()
+                .filter(|_| rng.random_bool(0.15))
+                .map(|s| s.to_string())
+                .collect(),
+            agents: rng
+                .random_bool(0.15)
+                .then(|| (0..k).filter(|_| rng.random_bool(0.5)).collect()),
+        })
+        .collect();
+    let distance = match kind {
+        Kind::Plane => Distance::Euclidean,
+        Kind::Sphere => Distance::Geographic,
+        Kind::Metric | Kind::Hostile => {
+            let all: Vec<[f64; 2]> = agents
+                .iter()
+                .map(|a| a.depot)
+                .chain(tasks.iter().map(|t| t.location))
+                .chain(extra.iter().copied())
+                .collect();
+            let rows = all
+                .iter()
+                .enumerate()
+                .map(|(a, p)| {
+                    all.iter()
+                        .enumerate()
+                        .map(|(b, q)| match kind {
+                            _ if a == b => 0.0,
+                            Kind::Metric => (p[0] - q[0]).hypot(p[1] - q[1]),
+                            // Asymmetric, non-metric, sometimes zero.
+                            _ => [0.0, 1.0, 50.0, 300.0][(a * 7 + b * 3 + seed as usize) % 4],
+                        })
+                        .collect()
+                })
+                .collect();
+            Distance::Matrix(Arc::new(Matrix::from_rows(rows).unwrap()))
+        }
+    };
+    let fleet = Fleet {
+        agents: specs,
+        tasks: task_specs,
+    };
+    Problem::with_fleet(agents, tasks, distance, Some(fleet)).expect("a valid fleet problem")
+}
+
+fn options(algorithm: Algorithm, budget: u8, seed: u64) -> Options {
+    Options {
+        algorithm,
+        seed,
+        threads: Some(1),
+        iterations: (budget == 1).then_some(300),
+        max_passes: (budget == 2).then_some(1),
+        unassigned: UnassignedPolicy::Allow,
+        ..Options::default()
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(96))]
+    #[test]
+    fn every_plan_of_a_random_fleet_passes_the_checker(
+        seed in 0u64..1_000_000,
+        k in 1usize..5,
+        n in 1usize..30,
+        kind in prop::sample::select(vec![Kind::Plane, Kind::Sphere, Kind::Metric, Kind::Hostile]),
+        paper in any::<bool>(),
+        budget in 0u8..3,
+    ) {
+        let p = problem(seed, k, n, kind);
+        // An agent whose start → end leg alone breaks its limits makes the problem infeasible:
+        // the service refuses it, so there is no plan to check.
+        prop_assume!(stranded(&p).is_empty());
+        let algorithm = if paper { Algorithm::Paper } else { Algorithm::Fast };
+        let o = options(algorithm, budget, seed);
+        let s = solve(&p, &o, &mut Silent, &StopSignal::new());
+        let faults = check(&p, &s);
+        prop_assert!(faults.is_empty(), "{kind:?} k={k} n={n}: {faults:?}");
+        prop_assert_eq!(s.routes.len(), k);
+        // Every task left out says why; a task provably unservable is never `no_room`.
+        let refused = unservable(&p);
+        for u in &s.unassigned {
+            prop_assert!(!u.reasons.is_empty());
+            let at = format!("/tasks/{}", u.task);
+            let provable = refused.iter().any(|f| {
+                let p = f.path.pointer();
+                p == at || p.starts_with(&format!("{at}/"))
+            });
+            if provable {
+                prop_assert!(u.reasons.iter().all(|r| r.code != ReasonCode::NoRoom));
+            }
+        }
+        // Every provably unservable task is left out.
+        prop_assert!(s.unassigned.len() >= refused.len());
+        let again = solve(&p, &o, &mut Silent, &StopSignal::new());
+        prop_assert_eq!(&again.routes, &s.routes);
+        prop_assert_eq!(&again.unassigned, &s.unassigned);
+    }
+}
+
+#[test]
+fn the_design_example_splits_the_poles_by_speed_and_service_factor() {
+    // FLEETS.md §3: uav-1 takes pole-18, the slower uav-2 pole-17 (its factor halves the 90 s).
+    let agents = vec![
+        Agent {
+            id: "uav-1".into(),
+            depot: [0.0, 0.0],
+        },
+        Agent {
+            id: "uav-2".into(),
+            depot: [0.0, 0.0],
+        },
+        Agent {
+            id: "ugv-1".into(),
+            depot: [500.0, 500.0],
+        },
+    ];
+    let tasks = vec![
+        Task {
+            id: "pole-17".into(),
+            location: [1200.0, 400.0],
+        },
+        Task {
+            id: "pole-18".into(),
+            location: [1300.0, 800.0],
+        },
+    ];
+    let fleet = Fleet {
+        agents: vec![
+            AgentSpec {
+                speed: 15.0,
+                ..AgentSpec::default()
+            },
+            AgentSpec {
+                speed: 10.0,
+                service_factor: 0.5,
+                ..AgentSpec::default()
+            },
+            AgentSpec {
+                speed: 1.5,
+                ..AgentSpec::default()
+            },
+        ],
+        tasks: vec![
+            TaskSpec {
+                service: 90.0,
+                ..TaskSpec::default()
+            },
+            TaskSpec {
+                service: 45.0,
+                ..TaskSpec::default()
+            },
+        ],
+    };
+    let p = Problem::with_fleet(agents, tasks, Distance::Euclidean, Some(fleet)).unwrap();
+    let s = solve(&p, &Options::default(), &mut Silent, &StopSignal::new());
+    assert!(check(&p, &s).is_empty(), "{:?}", check(&p, &s));
+    assert_eq!(s.routes[0].tasks, vec![1]);
+    assert_eq!(s.routes[1].tasks, vec![0]);
+    assert!(s.routes[2].tasks.is_empty());
+    let d17 = 2.0 * 1200.0f64.hypot(400.0);
+    let d18 = 2.0 * 1300.0f64.hypot(800.0);
+    assert!((s.routes[0].cost - (d18 / 15.0 + 45.0)).abs() < 1e-9);
+    assert!((s.routes[1].cost - (d17 / 10.0 + 45.0)).abs() < 1e-9);
+    assert!((s.max_cost - s.routes[1].cost).abs() < 1e-12);
+    let detail = s.routes[1].detail.as_ref().unwrap();
+    assert!((detail.schedule[0].arrival - d17 / 20.0).abs() < 1e-9);
+    assert!((detail.schedule[0].departure - detail.schedule[0].arrival - 45.0).abs() < 1e-9);
+    assert!(s.lower_bound.unwrap() <= s.max_cost);
+}
+
+#[test]
+fn an_idle_agent_with_separate_ends_still_flies_home_and_an_open_one_costs_nothing() {
+    let agents = vec![
+        Agent {
+            id: "a".into(),
+            depot: [0.0, 0.0],
+        },
+        Agent {
+            id: "b".into(),
+            depot: [100.0, 0.0],
+        },
+        Agent {
+            id: "c".into(),
+            depot: [200.0, 0.0],
+        },
+    ];
+    let tasks = vec![Task {
+        id: "t".into(),
+        location: [1.0, 0.0],
+    }];
+    let fleet = Fleet {
+        agents: vec![
+            AgentSpec::default(),
+            AgentSpec {
+                start: Some(Place::Point([100.0, 30.0])),
+                speed: 2.0,
+                ..AgentSpec::default()
+            },
+            AgentSpec {
+                start: Some(Place::Point([200.0, 30.0])),
+                end: End::Open,
+                ..AgentSpec::default()
+            },
+        ],
+        tasks: vec![TaskSpec::default()],
+    };
+    let p = Problem::with_fleet(agents, tasks, Distance::Euclidean, Some(fleet)).unwrap();
+    let s = solve(&p, &Options::default(), &mut Silent, &StopSignal::new());
+    assert!(check(&p, &s).is_empty());
+    assert_eq!(s.routes[0].tasks, vec![0]);
+    assert!(
+        (s.routes[1].cost - 15.0).abs() < 1e-12,
+        "{}",
+        s.routes[1].cost
+    );
+    assert_eq!(s.routes[2].cost, 0.0);
+    // The bound knows b must land: 30 / 2.
+    assert!(s.lower_bound.unwrap() >= 15.0 - 1e-12);
+}
+
+#[test]
+fn limits_leave_out_what_cannot_fit_with_the_provable_reason() {
+    let agents = vec![Agent {
+        id: "a".into(),
+        depot: [0.0, 0.0],
+    }];
+    let tasks = vec![
+        Task {
+            id: "near".into(),
+            location: [1.0, 0.0],
+        },
+        Task {
+            id: "far".into(),
+            location: [100.0, 0.0],
+        },
+        Task {
+            id: "near2".into(),
+            location: [0.0, 1.0],
+        },
+    ];
+    let fleet = Fleet {
+        agents: vec![AgentSpec {
+            max_distance: Some(10.0),
+            max_tasks: Some(1),
+            ..AgentSpec::default()
+        }],
+        tasks: vec![TaskSpec::default(); 3],
+    };
+    let p = Problem::with_fleet(agents, tasks, Distance::Euclidean, Some(fleet)).unwrap();
+    let refused = unservable(&p);
+    assert_eq!(refused.len(), 1);
+    assert_eq!(refused[0].path.pointer(), "/tasks/1");
+    let o = Options {
+        unassigned: UnassignedPolicy::Allow,
+        ..Options::default()
+    };
+    let s = solve(&p, &o, &mut Silent, &StopSignal::new());
+    assert!(check(&p, &s).is_empty());
+    assert_eq!(s.routes[0].tasks.len(), 1);
+    let left: Vec<(usize, ReasonCode)> = s
+        .unassigned
+        .iter()
+        .map(|u| (u.task, u.reasons[0].code))
+        .collect();
+    assert!(left.contains(&(1, ReasonCode::MaxDistance)), "{left:?}");
+    assert_eq!(left.len(), 2);
+    assert!(left.iter().any(|&(_, c)| c == ReasonCode::NoRoom));
+    // Not every servable task is served, so no bound is claimed for this plan.
+    assert_eq!(s.lower_bound, None);
+}
+
+#[test]
+fn the_checker_catches_broken_limits_skills_schedules_and_splits() {
+    let agents = vec![
+        Agent {
+            id: "a".into(),
+            depot: [0.0, 0.0],
+        },
+        Agent {
+            id: "b".into(),
+            depot: [10.0, 0.0],
+        },
+    ];
+    let tasks = vec![
+        Task {
+            id: "x".into(),
+            location: [1.0, 0.0],
+        },
+        Task {
+            id: "y".into(),
+            location: [9.0, 0.0],
+        },
+    ];
+    let fleet = Fleet {
+        agents: vec![
+            AgentSpec {
+                max_tasks: Some(1),
+                skills: vec!["grip".into()],
+                ..AgentSpec::default()
+            },
+            AgentSpec {
+                speed: 2.0,
+                ..AgentSpec::default()
+            },
+        ],
+        tasks: vec![
+            TaskSpec {
+                skills: vec!["grip".into()],
+                service: 3.0,
+                ..TaskSpec::default()
+            },
+            TaskSpec::default(),
+        ],
+    };
+    let p = Problem::with_fleet(agents, tasks, Distance::Euclidean, Some(fleet)).unwrap();
+    let s = solve(&p, &Options::default(), &mut Silent, &StopSignal::new());
+    assert!(check(&p, &s).is_empty(), "{:?}", check(&p, &s));
+    assert_eq!(s.routes[0].tasks, vec![0]);
+    // Both tasks on agent a: max_tasks broken (the costs are what the checker recomputes).
+    let mut bad = s.clone();
+    bad.routes[0].tasks = vec![0, 1];
+    bad.routes[1].tasks = vec![];
+    let faults = check(&p, &bad);
+    assert!(
+        faults.iter().any(|f| matches!(
+            f,
+            mtsp_solver::Fault::Limit {
+                limit: "max_tasks",
+                ..
+            }
+        )),
+        "{faults:?}"
+    );
+    // Task x on agent b, which lacks the skill.
+    let mut bad = s.clone();
+    bad.routes.swap(0, 1);
+    bad.routes[0].agent = 0;
+    bad.routes[1].agent = 1;
+    bad.routes[0].tasks = vec![1];
+    bad.routes[1].tasks = vec![0];
+    let faults = check(&p, &bad);
+    assert!(
+        faults
+            .iter()
+            .any(|f| matches!(f, mtsp_solver::Fault::NotEligible { route: 1, task: 0 })),
+        "{faults:?}"
+    );
+    // A wrong arrival time and a wrong split.
+    let mut bad = s.clone();
+    bad.routes[0].detail.as_mut().unwrap().schedule[0].arrival += 0.5;
+    bad.routes[1].detail.as_mut().unwrap().travel_time += 0.5;
+    let faults = check(&p, &bad);
+    assert!(
+        faults
+            .iter()
+            .any(|f| matches!(f, mtsp_solver::Fault::Schedule { route: 0, stop: 0 })),
+        "{faults:?}"
+    );
+    assert!(
+        faults.iter().any(|f| matches!(
+            f,
+            mtsp_solver::Fault::Detail {
+                route: 1,
+                field: "travel_time",
+                ..
+            }
+        )),
+        "{faults:?}"
+    );
+    // A task neither served nor listed.
+    let mut bad = s.clone();
+    bad.routes[1].tasks.clear();
+    let faults = check(&p, &bad);
+    assert!(
+        faults
+            .iter()
+            .any(|f| matches!(f, mtsp_solver::Fault::Served { task: 1, times: 0 })),
+        "{faults:?}"
+    );
+}
