@@ -668,7 +668,7 @@ components:
         end_index:
           type: [integer, 'null']
           minimum: 0
-          description: Matrix problems: the row of the end.
+          description: 'Matrix problems: the row of the end.'
           example: 6
         speed:
           type: [number, 'null']

@@ -1,5 +1,7 @@
-//! A solution as a GeoJSON FeatureCollection, for map tools: one LineString per route (depot,
-//! tasks, depot, or the route's path around obstacles) and one Point per depot and task, with
+//! A solution as a GeoJSON FeatureCollection, for map tools: one LineString per route (start,
+//! tasks, end, or the route's path around obstacles; an open route stops at its last task, an
+//! idle agent whose start and end differ still flies between them) and one Point per depot,
+//! separate start or end, and task (`kind: "unassigned"` for a task the plan leaves out), with
 //! ids and costs as properties.
 //!
 //! Geographic problems' `[longitude, latitude]` is GeoJSON's own order; planar problems are
@@ -9,15 +11,16 @@ use std::collections::HashMap;
 
 use serde_json::{json, Value};
 
-use crate::wire::{Id, SolutionDto};
+use crate::wire::{route_ends, Id, SolutionDto};
 use mtsp_solver::Problem;
 
 /// Renders `solution` (of `problem`) as a FeatureCollection.
 pub fn feature_collection(problem: &Problem, solution: &SolutionDto) -> Value {
-    let depots: HashMap<&str, [f64; 2]> = problem
+    let agents: HashMap<&str, usize> = problem
         .agents()
         .iter()
-        .map(|a| (a.id.as_str(), a.depot))
+        .enumerate()
+        .map(|(g, a)| (a.id.as_str(), g))
         .collect();
     let places: HashMap<&str, [f64; 2]> = problem
         .tasks()
@@ -30,22 +33,26 @@ pub fn feature_collection(problem: &Problem, solution: &SolutionDto) -> Value {
         .map(|r| r.cost)
         .fold(f64::NEG_INFINITY, f64::max);
     let mut features = Vec::new();
-    for route in solution.routes.iter().filter(|r| !r.tasks.is_empty()) {
-        let Some(&depot) = depots.get(route.agent.as_str()) else {
+    for route in &solution.routes {
+        let Some(&g) = agents.get(route.agent.as_str()) else {
             continue;
         };
+        let (start, end) = route_ends(problem, g);
+        if route.tasks.is_empty() && end.is_none_or(|e| e == start) {
+            continue;
+        }
         // An obstacle route's path is the way it really goes; otherwise stop to stop.
         let line = match &route.path {
             Some(path) if !path.is_empty() => path.clone(),
             _ => {
-                let mut line = vec![depot];
+                let mut line = vec![start];
                 line.extend(
                     route
                         .tasks
                         .iter()
                         .filter_map(|t| places.get(t.as_str()).copied()),
                 );
-                line.push(depot);
+                line.extend(end);
                 line
             }
         };
@@ -58,6 +65,7 @@ pub fn feature_collection(problem: &Problem, solution: &SolutionDto) -> Value {
                 "cost": route.cost,
                 "tasks": route.tasks.len(),
                 "longest": route.cost == longest,
+                "open": end.is_none(),
             },
         }));
     }
@@ -67,13 +75,29 @@ pub fn feature_collection(problem: &Problem, solution: &SolutionDto) -> Value {
             "geometry": {"type": "Point", "coordinates": a.depot},
             "properties": {"kind": "depot", "agent": Id::of_agent(problem, g)},
         }));
+        let (start, end) = route_ends(problem, g);
+        for (kind, at) in [("start", Some(start)), ("end", end)] {
+            if let Some(at) = at.filter(|&p| p != a.depot) {
+                features.push(json!({
+                    "type": "Feature",
+                    "geometry": {"type": "Point", "coordinates": at},
+                    "properties": {"kind": kind, "agent": Id::of_agent(problem, g)},
+                }));
+            }
+        }
     }
+    let left_out: std::collections::HashSet<&str> = solution
+        .unassigned
+        .iter()
+        .flatten()
+        .map(|u| u.task.as_str())
+        .collect();
     for (i, t) in problem.tasks().iter().enumerate() {
         features.push(json!({
             "type": "Feature",
             "geometry": {"type": "Point", "coordinates": t.location},
             "properties": {
-                "kind": "task",
+                "kind": if left_out.contains(t.id.as_str()) { "unassigned" } else { "task" },
                 "task": Id::of_task(problem, i),
                 "agent": solution.assignment.get(&t.id),
             },
@@ -131,5 +155,41 @@ mod tests {
             );
         }
         assert!(features.iter().any(|f| f["properties"]["longest"] == true));
+    }
+
+    #[test]
+    fn fleet_routes_run_from_start_to_end_open_ones_stop_and_left_out_tasks_show() {
+        let body = br#"{"agents": [
+            {"id": "a", "depot": [0, 0], "start": [0, 5], "end": [5, 0], "max_tasks": 1},
+            {"id": "b", "depot": [10, 0], "end": "open", "max_tasks": 1}],
+          "tasks": [{"id": "x", "location": [1, 1]}, {"id": "y", "location": [9, 1]}, {"id": "z", "location": [5, 5]}],
+          "options": {"unassigned": "allow"}}"#;
+        let d = crate::wire::decode(body, &Default::default()).unwrap();
+        let s = solve(&d.problem, &d.options, &mut Silent, &StopSignal::new());
+        let dto = SolutionDto::new(&d.problem, &s);
+        let fc = feature_collection(&d.problem, &dto);
+        let features = fc["features"].as_array().unwrap();
+        let of = |k: &str| -> Vec<&Value> {
+            features
+                .iter()
+                .filter(|f| f["properties"]["kind"] == k)
+                .collect()
+        };
+        assert_eq!(of("unassigned").len(), 1);
+        assert_eq!(of("task").len(), 2);
+        assert_eq!(of("start").len(), 1);
+        assert_eq!(of("end").len(), 1);
+        for r in of("route") {
+            let line = r["geometry"]["coordinates"].as_array().unwrap();
+            let tasks = r["properties"]["tasks"].as_u64().unwrap() as usize;
+            if r["properties"]["agent"] == "a" {
+                assert_eq!(line.first().unwrap(), &json!([0.0, 5.0]));
+                assert_eq!(line.last().unwrap(), &json!([5.0, 0.0]));
+                assert_eq!(line.len(), tasks + 2);
+            } else {
+                assert_eq!(r["properties"]["open"], true);
+                assert_eq!(line.len(), tasks + 1, "an open route ends at its last task");
+            }
+        }
     }
 }

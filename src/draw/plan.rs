@@ -1,6 +1,8 @@
 //! The plan on the plane, in the paper's conventions: depots as triangles, tasks as circles, one
 //! colour per agent, each route a closed path, the longest drawn thick and on top, and a caption
-//! with the costs and why the search stopped.
+//! with the costs and why the search stopped. Fleet routes run from their start to their end
+//! (small squares where those are not the depot); an open route stops at its last task; a task
+//! the plan leaves out is a hollow circle.
 //!
 //! The drawer takes its geometry through `Scene`, not the problem: a route is any sequence of
 //! points, so a route that bends around obstacles (waypoints between its tasks) and the obstacles
@@ -15,7 +17,7 @@ use svg::node::element::{Circle, Group, Path, Rectangle, Text, Title};
 use svg::Document;
 
 use super::{agent_colour, cost, px};
-use crate::wire::SolutionDto;
+use crate::wire::{route_ends, SolutionDto};
 use mtsp_solver::Distance;
 use mtsp_solver::Problem;
 
@@ -43,6 +45,10 @@ pub struct Scene {
     pub tasks: Vec<[f64; 2]>,
     /// One per agent that has tasks.
     pub routes: Vec<RouteLine>,
+    /// Fleet problems: separate start and end points, as (agent, point, "start" or "end").
+    pub ends: Vec<(usize, [f64; 2], &'static str)>,
+    /// Tasks the plan leaves out (indices into `tasks`), drawn hollow.
+    pub unassigned: Vec<usize>,
     /// Areas drawn beneath the routes, such as obstacles.
     pub polygons: Vec<Vec<[f64; 2]>>,
     /// Coordinates are `[longitude, latitude]` in degrees (drawn equirectangular) rather than
@@ -58,7 +64,8 @@ pub struct RouteLine {
     pub agent: usize,
     /// The tasks it serves (indices into `Scene::tasks`): their markers take its colour.
     pub tasks: Vec<usize>,
-    /// The points the line passes through, from the depot back to it.
+    /// The points the line passes through, from the start to the end (the depot back to it,
+    /// unless the agent has other ends); a closed path when the two are one point.
     pub path: Vec<[f64; 2]>,
     pub cost: f64,
 }
@@ -88,15 +95,15 @@ impl Scene {
                     .iter()
                     .filter_map(|t| task_ix.get(t.as_str()).copied())
                     .collect();
-                if tasks.is_empty() {
+                let (start, end) = route_ends(problem, agent);
+                if tasks.is_empty() && end.is_none_or(|e| e == start) {
                     return None;
                 }
-                let depot = problem.agents()[agent].depot;
                 // Obstacle routes carry the walk around the obstacles; others are straight legs.
                 let path = r.path.clone().unwrap_or_else(|| {
-                    once(depot)
+                    once(start)
                         .chain(tasks.iter().map(|&t| problem.tasks()[t].location))
-                        .chain(once(depot))
+                        .chain(end)
                         .collect()
                 });
                 Some(RouteLine {
@@ -113,6 +120,22 @@ impl Scene {
             task_ids: problem.tasks().iter().map(|t| t.id.clone()).collect(),
             tasks: problem.tasks().iter().map(|t| t.location).collect(),
             routes,
+            ends: (0..problem.agents().len())
+                .flat_map(|g| {
+                    let depot = problem.agents()[g].depot;
+                    let (start, end) = route_ends(problem, g);
+                    [(start, "start"), (end.unwrap_or(depot), "end")]
+                        .into_iter()
+                        .filter(move |&(p, _)| p != depot)
+                        .map(move |(p, kind)| (g, p, kind))
+                })
+                .collect(),
+            unassigned: solution
+                .unassigned
+                .iter()
+                .flatten()
+                .filter_map(|u| task_ix.get(u.task.as_str()).copied())
+                .collect(),
             polygons: match problem.distance() {
                 Distance::Obstacles(o) => o.polygons().iter().map(|p| p.vertices.clone()).collect(),
                 _ => Vec::new(),
@@ -279,7 +302,7 @@ pub fn render(scene: &Scene) -> String {
             .set("data-agent", scene.agent_ids[r.agent].as_str())
             .set("data-tasks", r.tasks.len())
             .set("stroke", agent_colour(r.agent))
-            .set("d", closed(&canvas, &r.path));
+            .set("d", line(&canvas, &r.path));
         if Some(i) == longest {
             path = path.set("stroke-width", style.longest);
         }
@@ -288,6 +311,9 @@ pub fn render(scene: &Scene) -> String {
     doc = doc.add(routes);
     doc = doc.add(tasks(scene, &canvas, &style));
     doc = doc.add(depots(scene, &canvas, &style));
+    if !scene.ends.is_empty() {
+        doc = doc.add(ends(scene, &canvas, &style));
+    }
     if scene.depots.len() <= LABEL_AGENTS || scene.tasks.len() <= LABEL_TASKS {
         doc = doc.add(labels(scene, &canvas, &style));
     }
@@ -310,6 +336,47 @@ pub fn render(scene: &Scene) -> String {
             .set("font-size", 14),
     );
     doc.to_string()
+}
+
+/// A path through `points`: closed when it ends where it starts, open otherwise (a route with
+/// a separate end, or an open one).
+fn line(canvas: &Canvas, points: &[[f64; 2]]) -> Data {
+    if points.first() == points.last() {
+        return closed(canvas, points);
+    }
+    let mut coords = points.iter().map(|&p| canvas.at(p));
+    let mut data = Data::new();
+    if let Some(start) = coords.next() {
+        data = data.move_to(start);
+        let rest: Vec<f32> = coords.flat_map(|(x, y)| [x, y]).collect();
+        if !rest.is_empty() {
+            data = data.line_to(rest);
+        }
+    }
+    data
+}
+
+/// Separate starts and ends as small squares in their agent's colour.
+fn ends(scene: &Scene, canvas: &Canvas, style: &Style) -> Group {
+    let mut group = Group::new()
+        .set("class", "ends")
+        .set("stroke", "#222")
+        .set("stroke-width", px(f64::from(style.stroke).max(0.5)));
+    let side = f64::from(style.depot) * 0.8;
+    for &(agent, p, kind) in &scene.ends {
+        let (x, y) = canvas.at(p);
+        group = group.add(
+            Rectangle::new()
+                .set("class", kind)
+                .set("data-agent", scene.agent_ids[agent].as_str())
+                .set("x", px(f64::from(x) - side / 2.0))
+                .set("y", px(f64::from(y) - side / 2.0))
+                .set("width", px(side))
+                .set("height", px(side))
+                .set("fill", agent_colour(agent)),
+        );
+    }
+    group
 }
 
 /// A closed path through `points` (a last point equal to the first is implied by the close).
@@ -353,10 +420,26 @@ fn tasks(scene: &Scene, canvas: &Canvas, style: &Style) -> Group {
         }
         all = all.add(group);
     }
-    if served.iter().any(|s| !s) {
+    let left_out: std::collections::HashSet<usize> = scene.unassigned.iter().copied().collect();
+    if served
+        .iter()
+        .enumerate()
+        .any(|(t, s)| !s && !left_out.contains(&t))
+    {
         let mut group = Group::new().set("class", "tasks").set("fill", "#999");
-        for t in (0..scene.tasks.len()).filter(|&t| !served[t]) {
+        for t in (0..scene.tasks.len()).filter(|&t| !served[t] && !left_out.contains(&t)) {
             group = group.add(marker(t));
+        }
+        all = all.add(group);
+    }
+    if !left_out.is_empty() {
+        let mut group = Group::new()
+            .set("class", "unassigned")
+            .set("fill", "none")
+            .set("stroke", "#555")
+            .set("stroke-width", px(f64::from(style.stroke).max(0.5)));
+        for &t in &scene.unassigned {
+            group = group.add(marker(t).set("class", "unassigned"));
         }
         all = all.add(group);
     }
@@ -487,7 +570,10 @@ mod tests {
         let doc = roxmltree::Document::parse(&text).unwrap();
         let routes: Vec<_> = doc
             .descendants()
-            .filter(|n| n.attribute("class").is_some_and(|c| c.starts_with("route")))
+            .filter(|n| {
+                n.attribute("class")
+                    .is_some_and(|c| c.split(' ').any(|c| c == "route"))
+            })
             .collect();
         let last = routes.last().unwrap();
         assert_eq!(last.attribute("class"), Some("route longest"));
@@ -505,6 +591,8 @@ mod tests {
             task_ids: vec!["t".into()],
             tasks: vec![[11.0, 61.0]],
             routes: Vec::new(),
+            ends: Vec::new(),
+            unassigned: Vec::new(),
             polygons: Vec::new(),
             geographic: true,
             max_cost: 0.0,
@@ -537,5 +625,42 @@ mod tests {
             .filter_map(|n| n.attribute("class"))
             .collect();
         assert_eq!(kinds[..2], ["polygons", "routes"]);
+    }
+
+    #[test]
+    fn fleet_plans_mark_starts_and_ends_leave_open_routes_open_and_draw_left_out_tasks_hollow() {
+        let body = br#"{"agents": [
+            {"id": "a", "depot": [0, 0], "start": [0, 5], "end": [5, 0], "max_tasks": 1},
+            {"id": "b", "depot": [10, 0], "end": "open", "max_tasks": 1}],
+          "tasks": [{"id": "x", "location": [1, 1]}, {"id": "y", "location": [9, 1]}, {"id": "z", "location": [5, 5]}],
+          "options": {"unassigned": "allow"}}"#;
+        let d = crate::wire::decode(body, &Default::default()).unwrap();
+        let s = mtsp_solver::solve(
+            &d.problem,
+            &d.options,
+            &mut mtsp_solver::Silent,
+            &mtsp_solver::StopSignal::new(),
+        );
+        let dto = SolutionDto::new(&d.problem, &s);
+        let text = svg(&d.problem, &dto);
+        let doc = roxmltree::Document::parse(&text).unwrap();
+        assert_eq!(count(&doc, "start"), 1);
+        assert_eq!(count(&doc, "end"), 1);
+        assert_eq!(
+            count(&doc, "unassigned"),
+            2,
+            "the group and its one hollow marker"
+        );
+        for route in doc.descendants().filter(|n| {
+            n.attribute("class")
+                .is_some_and(|c| c.split(' ').any(|c| c == "route"))
+        }) {
+            let d = route.attribute("d").unwrap();
+            // Neither route comes back to where it started.
+            assert!(
+                !d.trim_end().ends_with('z') && !d.trim_end().ends_with('Z'),
+                "{d}"
+            );
+        }
     }
 }

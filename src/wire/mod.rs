@@ -14,5 +14,7 @@ pub mod solution;
 
 pub use decode::{decode, Caps, DecodeError, Decoded};
 pub use decode::{MAX_COORDINATE, MAX_ERRORS, MAX_ITERATIONS, MAX_NEIGHBORS, MAX_TIME_LIMIT_S};
-pub use problem::{AgentDto, AlgorithmDto, DistanceDto, Id, OptionsDto, ProblemDto, TaskDto};
+pub use problem::{
+    route_ends, AgentDto, AlgorithmDto, DistanceDto, Id, OptionsDto, ProblemDto, TaskDto,
+};
 pub use solution::{PlanDto, ProgressDto, RouteDto, SolutionDto};

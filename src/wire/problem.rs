@@ -270,6 +270,30 @@ pub enum DistanceDto {
     },
 }
 
+/// Where agent `g`'s route starts and ends, as points for drawing: its start (default the
+/// depot) and its end (`None` when open). A matrix row stands for the point of the node it is
+/// (a depot or task row), or for the depot when it is an extra row, which has no coordinates.
+pub fn route_ends(problem: &Problem, g: usize) -> ([f64; 2], Option<[f64; 2]>) {
+    let depot = problem.agents()[g].depot;
+    let Some(spec) = problem.fleet().map(|f| &f.agents[g]) else {
+        return (depot, Some(depot));
+    };
+    let k = problem.agents().len();
+    let point = |p: Place| match p {
+        Place::Point(q) => q,
+        Place::Row(r) if r < k => problem.agents()[r].depot,
+        Place::Row(r) if r < problem.nodes() => problem.tasks()[r - k].location,
+        Place::Row(_) => depot,
+    };
+    let start = spec.start.map_or(depot, point);
+    let end = match spec.end {
+        End::Depot => Some(depot),
+        End::Open => None,
+        End::At(p) => Some(point(p)),
+    };
+    (start, end)
+}
+
 impl ProblemDto {
     /// The wire form of a problem, with every id spelled out in the form it was given.
     pub fn from_problem(problem: &Problem, options: Option<OptionsDto>) -> ProblemDto {
