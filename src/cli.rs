@@ -6,7 +6,7 @@ use std::time::Duration;
 
 use clap::{Args, ValueEnum};
 
-use crate::instances::generate::{generate, Layout};
+use crate::instances::generate::{generate, mixed_fleet, Layout};
 use crate::instances::{hehao, tsplib, ReadError};
 use crate::wire::{self, Caps, DecodeError, OptionsDto, ProblemDto, SolutionDto};
 use mtsp_solver::Problem;
@@ -73,8 +73,17 @@ pub struct GenArgs {
     pub size: f64,
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// A heterogeneous fleet on top of the layout: `mixed` draws speeds, service times,
+    /// separate ends, open routes and binding range limits (BENCHMARKS.md's fleet family).
+    #[arg(long, value_enum)]
+    pub fleet: Option<FleetArg>,
     #[arg(long, short)]
     pub output: Option<PathBuf>,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum FleetArg {
+    Mixed,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -223,6 +232,10 @@ pub fn gen_command(args: GenArgs) -> Result<(), CliError> {
         args.size,
         args.seed,
     );
+    let problem = match args.fleet {
+        Some(FleetArg::Mixed) => mixed_fleet(problem, args.size, args.seed),
+        None => problem,
+    };
     let dto = ProblemDto::from_problem(&problem, None::<OptionsDto>);
     let json = serde_json::to_string(&dto).expect("problems serialise");
     match args.output {

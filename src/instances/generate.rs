@@ -8,7 +8,7 @@ use std::sync::Arc;
 use mtsp_solver::metric::obstacles::geometry::containing;
 use mtsp_solver::metric::obstacles::Obstacles;
 use mtsp_solver::Distance;
-use mtsp_solver::{Agent, Problem, Task};
+use mtsp_solver::{Agent, AgentSpec, End, Fleet, Place, Problem, Task, TaskSpec};
 
 /// How tasks and depots are spread over the square.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -66,6 +66,55 @@ pub fn generate(layout: Layout, agents: usize, tasks: usize, size: f64, seed: u6
         })
         .collect();
     Problem::new(agents, tasks, Distance::Euclidean).expect("generated problems are valid")
+}
+
+/// The speeds a mixed fleet draws from.
+pub const MIXED_SPEEDS: [f64; 4] = [1.0, 1.5, 2.0, 3.0];
+
+/// `problem` (a plane problem in `[0, size]²`) with a heterogeneous fleet, the benchmark family
+/// of BENCHMARKS.md: speeds drawn from `MIXED_SPEEDS`; a service time per task, uniform in
+/// `[0, size / 50]` (up to a fiftieth of crossing the square at speed 1); about a third of the
+/// agents ending at a point of their own (a charger) and a quarter with open routes; every
+/// agent of speed 2 or more limited to `1.5 × size` of distance, which binds: left alone the
+/// search would give the fast agents the longest distances. The others have no limit, so every
+/// task stays servable. No skills or service factors, which the PyVRP comparison cannot model.
+/// The same arguments always give the same problem.
+pub fn mixed_fleet(problem: Problem, size: f64, seed: u64) -> Problem {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_f1ee_7000_0000);
+    let k = problem.agents().len();
+    let n = problem.tasks().len();
+    let agents: Vec<AgentSpec> = (0..k)
+        .map(|_| {
+            let speed = MIXED_SPEEDS[rng.random_range(0..MIXED_SPEEDS.len())];
+            let end = match rng.random_range(0..12) {
+                0..=3 => End::At(Place::Point([
+                    rng.random::<f64>() * size,
+                    rng.random::<f64>() * size,
+                ])),
+                4..=6 => End::Open,
+                _ => End::Depot,
+            };
+            AgentSpec {
+                end,
+                speed,
+                max_distance: (speed >= 2.0).then_some(1.5 * size),
+                ..AgentSpec::default()
+            }
+        })
+        .collect();
+    let tasks = (0..n)
+        .map(|_| TaskSpec {
+            service: (rng.random::<f64>() * size / 50.0 * 1000.0).round() / 1000.0,
+            ..TaskSpec::default()
+        })
+        .collect();
+    Problem::with_fleet(
+        problem.agents().to_vec(),
+        problem.tasks().to_vec(),
+        problem.distance().clone(),
+        Some(Fleet { agents, tasks }),
+    )
+    .expect("generated fleets are valid")
 }
 
 /// A problem among `polygons` random convex obstacles in `[0, size]²`: polygons of 5 to 10
@@ -164,5 +213,19 @@ mod tests {
             generate(Layout::Uniform, 5, 10, 1.0, 1).tasks(),
             generate(Layout::Uniform, 5, 10, 1.0, 2).tasks()
         );
+    }
+
+    #[test]
+    fn mixed_fleets_are_seeded_servable_and_mixed() {
+        let a = mixed_fleet(generate(Layout::Uniform, 12, 200, 100.0, 3), 100.0, 3);
+        let b = mixed_fleet(generate(Layout::Uniform, 12, 200, 100.0, 3), 100.0, 3);
+        assert_eq!(a.fleet(), b.fleet());
+        let f = a.fleet().unwrap();
+        assert!(f.agents.iter().any(|s| s.end == End::Open));
+        assert!(f.agents.iter().any(|s| matches!(s.end, End::At(_))));
+        assert!(f.agents.iter().any(|s| s.max_distance.is_some()));
+        assert!(f.agents.iter().any(|s| s.speed != f.agents[0].speed));
+        assert!(mtsp_solver::unservable(&a).is_empty());
+        assert!(mtsp_solver::stranded(&a).is_empty());
     }
 }

@@ -470,6 +470,10 @@ impl<'s, 'a, M: Metric> Search<'s, 'a, M> {
         let mut since_best = 0u64;
         let mut restarts = 0u64;
         let mut epochs = 0u32;
+        let at_bound = |x: &State| x.pool.is_empty() && x.loads.max() <= lower_bound * (1.0 + 1e-9);
+        if at_bound(&best) {
+            return (best, Some(StopReason::LowerBound), 0);
+        }
         let reason = loop {
             if options.iterations.is_some_and(|cap| iterations >= cap) {
                 break Some(StopReason::Iterations);
@@ -520,7 +524,7 @@ impl<'s, 'a, M: Metric> Search<'s, 'a, M> {
                 watch.moves += 1;
                 let _ =
                     watch.milestone_plan(Phase::Improve, pass0 + epochs, &best.loads, &best.tours);
-                if best.pool.is_empty() && best.loads.max() <= lower_bound * (1.0 + 1e-9) {
+                if at_bound(&best) {
                     break Some(StopReason::LowerBound);
                 }
                 continue;
