@@ -1100,8 +1100,10 @@ components:
             A proved lower bound on the makespan of any plan for this problem, for every
             distance kind. With fleet fields it is in time: the larger of, per servable task, the
             least over the agents that may serve it of (start → task → end) / speed + service ×
-            service_factor (on a matrix, the cheapest way in plus out), and, where the triangle
-            inequality holds, per agent its start → end time. Without fleet fields: the larger of MSF / k (the weight of a minimum spanning forest of the
+            service_factor (on a matrix, the cheapest way in plus out), where the triangle
+            inequality holds per agent its start → end time, and when every task is servable
+            (the spanning forest of the tasks rooted at the starts + Σ per task the least speed ×
+            service over its agents) / Σ speeds. Without fleet fields: the larger of MSF / k (the weight of a minimum spanning forest of the
             tasks rooted at the depots, with each pair's cheaper direction on asymmetric
             matrices, divided by the number of agents) and, where the triangle inequality holds
             (Euclidean, geographic, exact obstacle paths), 2 × the distance from the farthest task

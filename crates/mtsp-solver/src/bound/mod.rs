@@ -83,7 +83,7 @@ fn weight(m: &impl Metric, u: usize, v: usize) -> f64 {
 
 /// The weight of the minimum spanning tree of the tasks and one node merging all `k` depots,
 /// by Prim's algorithm on the metric: O(n · (n + k)).
-fn prim(m: &impl Metric, k: usize, n: usize) -> f64 {
+pub(crate) fn prim(m: &impl Metric, k: usize, n: usize) -> f64 {
     let mut key: Vec<f64> = (0..n)
         .map(|t| {
             (0..k)

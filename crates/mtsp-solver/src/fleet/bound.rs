@@ -9,12 +9,37 @@
 //! - Per agent, where the triangle inequality holds: any route from its start to its end is at
 //!   least d(start, end) long, so the makespan is at least d(start, end) / speed.
 //!
-//! The spanning-forest bound of `crate::bound` is not used here: with separate ends and
-//! per-agent speeds its sharing argument would need a per-agent scaling this bound does not
-//! need to be valid.
+//! - The work shared out, when every task is servable: drop each route's last leg (to its end);
+//!   what is left of all routes is a spanning tree of the tasks rooted at the merged starts, so
+//!   Σ_g D_g ≥ W, the weight of the minimum spanning forest of the tasks rooted at the starts
+//!   (each pair at its cheaper direction: no symmetry or triangle inequality needed, as in
+//!   `crate::bound`). A makespan T bounds every route: T ≥ D_g / v_g + S_g, so v_g T ≥ D_g +
+//!   v_g S_g, and summed over the agents T Σ_g v_g ≥ W + Σ_t min_g (v_g f_g) s_t (the minimum
+//!   over the agents that may serve t). Hence T ≥ (W + Σ_t min_g (v_g f_g) s_t) / Σ_g v_g: the
+//!   spanning-forest bound with speeds as shares of the work.
 
 use super::Setting;
+use crate::bound::prim;
 use crate::metric::Metric;
+
+/// The agents' nodes as their starts both ways (the spanning-forest argument drops the legs
+/// into the ends), tasks as they are.
+struct Starts<'s, 'a, M: Metric>(&'s Setting<'a, M>);
+
+impl<M: Metric> Metric for Starts<'_, '_, M> {
+    #[inline]
+    fn dist(&self, from: usize, to: usize) -> f64 {
+        let (k, e) = (self.0.k, &self.0.ends);
+        match (from < k, to < k) {
+            (false, true) => e.dist(to, from),
+            _ => e.dist(from, to),
+        }
+    }
+
+    fn symmetric(&self) -> bool {
+        false
+    }
+}
 
 /// The bound, over the tasks some agent can serve alone (`servable`, by task index).
 pub(crate) fn lower_bound<M: Metric>(s: &Setting<M>, servable: &[bool]) -> f64 {
@@ -33,6 +58,21 @@ pub(crate) fn lower_bound<M: Metric>(s: &Setting<M>, servable: &[bool]) -> f64 {
             .fold(f64::INFINITY, f64::min);
         if best.is_finite() {
             lb = lb.max(best);
+        }
+    }
+    if servable.iter().all(|&ok| ok) {
+        let w = prim(&Starts(s), k, s.n);
+        let speeds: f64 = (0..k).map(|g| s.rules.speed[g]).sum();
+        let service: f64 = (0..s.n)
+            .map(|i| {
+                (0..k)
+                    .filter(|&g| s.rules.may_serve(g, k + i))
+                    .map(|g| s.rules.speed[g] * s.rules.serve(g, k + i))
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .sum();
+        if service.is_finite() {
+            lb = lb.max((w + service) / speeds);
         }
     }
     lb
