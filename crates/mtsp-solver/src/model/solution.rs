@@ -9,7 +9,8 @@ use crate::progress::{Progress, StopReason};
 pub struct Route {
     pub agent: usize,
     pub tasks: Vec<usize>,
-    /// The exact length of depot → tasks… → depot, summed in visiting order.
+    /// The exact length of depot → tasks… → depot, summed in visiting order; for a fleet
+    /// problem the route's duration, `detail.travel_time + detail.service_time`.
     pub cost: f64,
     /// Obstacle problems only: the waypoints of the whole walk, from the depot through every
     /// task in order back to the depot, so a robot can follow it; its length is `cost`.
@@ -103,7 +104,8 @@ pub struct Solution {
     /// A proved lower bound on the makespan of any plan: the larger of the minimum spanning
     /// forest of the tasks rooted at the depots over k (every metric) and, where the triangle
     /// inequality holds (Euclidean, geographic, exact obstacle paths), 2 × the distance from the
-    /// farthest task to its nearest depot. See the `bound` module for the proofs.
+    /// farthest task to its nearest depot. See the `bound` module for the proofs. For a fleet
+    /// problem a bound in time (`fleet::bound`), absent when a servable task is left out.
     pub lower_bound: Option<f64>,
     /// Fleet problems only: the tasks no route serves (by task index), with reasons.
     pub unassigned: Vec<Unassigned>,
