@@ -1,6 +1,7 @@
 mod binary;
 mod boundary;
 mod browser;
+mod durable;
 mod errors;
 mod helpers;
 mod lifecycle;
