@@ -75,6 +75,31 @@ proptest! {
     }
 }
 
+/// Found by the property test above on a machine with several cores: with more than one
+/// improvement worker, the improved plan polished worse than the plain plan did.
+#[test]
+fn the_improvement_phase_is_no_worse_than_its_start_with_several_workers() {
+    let problem = generate(Layout::Clustered, 3, 24, 100.0, 937);
+    let plain = run(&problem, &options(Algorithm::Fast, 937));
+    for threads in [1, 2, 4] {
+        let improved = run(
+            &problem,
+            &Options {
+                iterations: Some(3000),
+                threads: Some(threads),
+                ..options(Algorithm::Fast, 937)
+            },
+        );
+        assert!(check(&problem, &improved).is_empty());
+        assert!(
+            improved.max_cost <= plain.max_cost * (1.0 + 1e-9),
+            "{threads} threads: improved {} plain {}",
+            improved.max_cost,
+            plain.max_cost
+        );
+    }
+}
+
 #[test]
 fn asymmetric_matrix_problems_solve_validly() {
     let k = 3;

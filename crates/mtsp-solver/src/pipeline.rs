@@ -126,6 +126,12 @@ pub(crate) fn run(
             let mut fast = Fast::new(m, &cands, k, k + n);
             let (mut passes, mut stopped) = fast.run(&mut plan, &mut rng, &mut watch);
             if stopped.is_none() && (options.time_limit.is_some() || options.iterations.is_some()) {
+                // The improvement starts from the polished plan: the polish only shortens
+                // routes and the improvement only keeps better plans, so the result, polished
+                // again, is never worse than the plain run's. Polishing only at the end is not
+                // monotone: another partition may polish less well than the start would have.
+                let costs = optimize_all(m, &cands, &mut plan.tours, k + n, Depth::Deep);
+                plan = Plan::new(plan.tours, costs, k + n);
                 let budget = improve::Budget {
                     stop: watch.stop_signal(),
                     deadline: watch.deadline(),
