@@ -9,7 +9,8 @@ Subcommands (deploy/check.sh runs them all):
   k8s FILE             policy checks on the rendered manifests, beyond schema validation: the
                        probes, security context, grace period, affinity and references that
                        issue 5 asks for
-  compose FILE         the compose file parses and names the image, port 8080 and a health check
+  compose FILE         the compose file parses; two or more mtsp replicas (image, port 8080,
+                       health check, grace) share one PostgreSQL service they wait for
   dockerfile FILE      the Dockerfile has the instructions the image contract needs
 
 Each check prints what it checked; any failure exits 1.
@@ -165,6 +166,16 @@ def duration_s(value) -> float | None:
     return sum(float(n) * scale[u] for n, u in parts)
 
 
+def mebibytes(value) -> float | None:
+    """'1Gi', '512Mi', '1G' -> MiB (Kubernetes quantities, the suffixes used here)."""
+    m = re.fullmatch(r"(\d+(?:\.\d+)?)(Ki|Mi|Gi|K|M|G)?", str(value or "").strip())
+    if not m:
+        return None
+    scale = {None: 2**-20, "Ki": 2**-10, "Mi": 1, "Gi": 2**10,
+             "K": 1e3 / 2**20, "M": 1e6 / 2**20, "G": 1e9 / 2**20}
+    return float(m.group(1)) * scale[m.group(2)]
+
+
 def selector_matches(selector: dict, labels: dict) -> bool:
     return bool(selector) and all(labels.get(k) == v for k, v in selector.items())
 
@@ -188,6 +199,7 @@ def cmd_k8s(args: argparse.Namespace) -> int:
     hpa = one("HorizontalPodAutoscaler", "autoscaling/v2")
     pdb = one("PodDisruptionBudget", "policy/v1")
     cm = one("ConfigMap", "v1")
+    secret = one("Secret", "v1")
 
     settings = (cm or {}).get("data") or {}
     if cm:
@@ -198,6 +210,14 @@ def cmd_k8s(args: argparse.Namespace) -> int:
         check(all(k.startswith("MTSP_") for k in settings), "ConfigMap holds only MTSP_* keys")
         check(settings.get("MTSP_LISTEN") == "0.0.0.0:8080", "MTSP_LISTEN is 0.0.0.0:8080")
         check(settings.get("MTSP_LOG_FORMAT") == "json", "MTSP_LOG_FORMAT is json")
+        check("MTSP_DATABASE_URL" not in settings,
+              "ConfigMap does not hold MTSP_DATABASE_URL (it carries a password: the Secret does)")
+    if secret:
+        secret_keys = set((secret.get("stringData") or {})) | set((secret.get("data") or {}))
+        check("MTSP_DATABASE_URL" in secret_keys, "Secret holds MTSP_DATABASE_URL")
+        url = str((secret.get("stringData") or {}).get("MTSP_DATABASE_URL", "postgres://"))
+        check(url.startswith(("postgres://", "postgresql://")),
+              "the Secret's MTSP_DATABASE_URL is a PostgreSQL URL (replicas share it)")
 
     if dep:
         tmpl = dep["spec"]["template"]
@@ -225,6 +245,17 @@ def cmd_k8s(args: argparse.Namespace) -> int:
         res = c.get("resources") or {}
         for part in ("requests", "limits"):
             check({"cpu", "memory"} <= set(res.get(part) or {}), f"resources.{part} cpu+memory")
+
+        db_refs = [((e.get("valueFrom") or {}).get("secretKeyRef") or {})
+                   for e in c.get("env") or [] if e.get("name") == "MTSP_DATABASE_URL"]
+        check(secret is not None and len(db_refs) == 1
+              and db_refs[0].get("name") == secret["metadata"]["name"]
+              and db_refs[0].get("key") == "MTSP_DATABASE_URL",
+              "container takes MTSP_DATABASE_URL from the Secret (secretKeyRef)")
+        limit = mebibytes((res.get("limits") or {}).get("memory"))
+        budget = float(settings.get("MTSP_SOLVE_MEMORY_MB", "640"))
+        check(limit is not None and budget < limit,
+              f"MTSP_SOLVE_MEMORY_MB ({budget:g}) < the memory limit ({limit} MiB)")
 
         refs = [e["configMapRef"]["name"] for e in c.get("envFrom") or [] if "configMapRef" in e]
         check(cm is not None and cm["metadata"]["name"] in refs,
@@ -266,8 +297,8 @@ def cmd_k8s(args: argparse.Namespace) -> int:
                 if p.get("port") == 80 and (target == 8080 or named.get(target) == 8080):
                     port_ok = True
             check(port_ok, "Service port 80 -> container 8080")
-            check(spec.get("sessionAffinity") == "ClientIP",
-                  "Service sessionAffinity ClientIP (jobs live in one replica)")
+            check(spec.get("sessionAffinity", "None") == "None",
+                  "Service has no session affinity (any replica answers for any job)")
         if hpa:
             ref = hpa["spec"]["scaleTargetRef"]
             check(ref.get("kind") == "Deployment" and ref.get("name") == dep["metadata"]["name"],
@@ -297,8 +328,60 @@ def cmd_compose(args: argparse.Namespace) -> int:
     services = (doc or {}).get("services") or {}
     if not check("mtsp" in services, "service 'mtsp' defined"):
         return finish()
-    s = services["mtsp"]
+    replicas = {name: svc for name, svc in services.items()
+                if str((svc or {}).get("image", "")).split(":")[0].endswith("mtsp")}
+    check(len(replicas) >= 2, f"two or more mtsp replicas ({sorted(replicas)})")
+    urls = set()
+    hosts = []
+    for name, s in replicas.items():
+        print(f"  -- replica {name}")
+        check_compose_replica(path, name, s, services)
+        env = compose_env(s)
+        url = str(env.get("MTSP_DATABASE_URL") or "")
+        urls.add(url)
+        hosts.append(published_host_port(s))
+    check(len(urls) == 1 and next(iter(urls)).startswith(("postgres://", "postgresql://")),
+          "the replicas share one PostgreSQL MTSP_DATABASE_URL")
+    check(None not in hosts and len(set(hosts)) == len(hosts),
+          f"each replica publishes container port 8080 on a host port of its own ({hosts})")
+    check(8080 in hosts, "one replica publishes host port 8080")
+    url = next(iter(urls)) if len(urls) == 1 else ""
+    db_host = re.sub(r"^[a-z]+://(?:[^@/]*@)?([^:/?]+).*$", r"\1", url)
+    db = services.get(db_host)
+    if check(db is not None, f"the database host {db_host!r} is a compose service"):
+        check(str(db.get("image", "")).split(":")[0] == "postgres",
+              f"{db_host} runs the postgres image")
+        hc = db.get("healthcheck") or {}
+        check("pg_isready" in (hc.get("test") or []), f"{db_host} has a pg_isready health check")
+        for name, s in replicas.items():
+            dep = (s.get("depends_on") or {})
+            cond = (dep.get(db_host) or {}).get("condition") if isinstance(dep, dict) else None
+            check(cond == "service_healthy",
+                  f"{name} waits for {db_host} to be healthy (depends_on)")
+    return finish()
 
+
+def compose_env(s: dict) -> dict:
+    env = s.get("environment") or {}
+    if isinstance(env, list):
+        env = dict(e.split("=", 1) if "=" in e else (e, None) for e in env)
+    return env
+
+
+def published_host_port(s: dict) -> int | None:
+    """The host port a service publishes container port 8080 on, or None."""
+    for p in s.get("ports") or []:
+        if isinstance(p, dict):
+            if str(p.get("target")) == "8080" and p.get("published") is not None:
+                return int(p["published"])
+        else:
+            parts = str(p).split("/")[0].split(":")
+            if parts[-1] == "8080" and len(parts) >= 2:
+                return int(parts[-2])
+    return None
+
+
+def check_compose_replica(path: Path, name: str, s: dict, services: dict) -> None:
     image = s.get("image", "")
     check(isinstance(image, str) and image.split(":")[0].endswith("mtsp"),
           f"names the image ({image!r})")
@@ -310,31 +393,19 @@ def cmd_compose(args: argparse.Namespace) -> int:
         check((path.parent / context / dockerfile).is_file(),
               f"build context {context!r} holds {dockerfile}")
 
-    published = False
-    for p in s.get("ports") or []:
-        if isinstance(p, dict):
-            published |= str(p.get("target")) == "8080" and str(p.get("published")) == "8080"
-        else:
-            parts = str(p).split("/")[0].split(":")
-            published |= parts[-1] == "8080" and len(parts) >= 2 and parts[-2] == "8080"
-    check(published, "publishes port 8080:8080")
-
     hc = s.get("healthcheck") or {}
     test = hc.get("test")
     check(bool(test) and not hc.get("disable") and test != ["NONE"], "has a healthcheck")
     check(isinstance(test, list) and "healthcheck" in test and test[0] in ("CMD",),
           f"healthcheck runs the binary in exec form ({test!r})")
 
-    env = s.get("environment") or {}
-    if isinstance(env, list):
-        env = dict(e.split("=", 1) if "=" in e else (e, None) for e in env)
+    env = compose_env(s)
     check(str(env.get("MTSP_LISTEN")) == "0.0.0.0:8080", "MTSP_LISTEN=0.0.0.0:8080")
     shutdown = float(env.get("MTSP_SHUTDOWN_GRACE_S") or 30)
     grace = duration_s(s.get("stop_grace_period", "10s"))
     check(grace is not None and grace > shutdown,
           f"stop_grace_period ({s.get('stop_grace_period')}) > MTSP_SHUTDOWN_GRACE_S "
           f"({shutdown:g} s)")
-    return finish()
 
 
 # ---------------------------------------------------------------------------------------------

@@ -20,3 +20,9 @@ data:
   # the preStop pause.
   MTSP_SHUTDOWN_GRACE_S: "30"
   MTSP_LOG_FORMAT: "json"
+  # MTSP_DATABASE_URL comes from secret.yaml. A job whose pod died runs on another
+  # once its lease (seconds) lapses.
+  MTSP_LEASE_S: "10"
+  # The memory the running solves may hold together, estimated from their sizes;
+  # below the container's 1Gi limit (deployment.yaml) with room for the process.
+  MTSP_SOLVE_MEMORY_MB: "640"

@@ -48,6 +48,13 @@ spec:
           envFrom:
             - configMapRef:
                 name: mtsp-config
+          env:
+            # The shared store, from the Secret (it carries a password).
+            - name: MTSP_DATABASE_URL
+              valueFrom:
+                secretKeyRef:
+                  name: mtsp-database
+                  key: MTSP_DATABASE_URL
           # /readyz queues nothing and answers at once, also with every worker busy
           # and the queue full: a saturated pod stays ready and answers 429 itself.
           readinessProbe:

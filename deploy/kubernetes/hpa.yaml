@@ -1,6 +1,6 @@
-# Scales on CPU: solves are CPU-bound. Scaling in ends pods, and the jobs kept
-# in their memory go with them (running ones get the shutdown grace first), so
-# scale-down is slow and one pod at a time.
+# Scales on CPU: solves are CPU-bound. Scaling in ends pods: their running jobs
+# get the shutdown grace, then go back to the shared queue and run on another pod
+# (from the start), so scale-down is still slow and one pod at a time.
 apiVersion: autoscaling/v2
 kind: HorizontalPodAutoscaler
 metadata:

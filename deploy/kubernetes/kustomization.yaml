@@ -7,6 +7,7 @@ apiVersion: kustomize.config.k8s.io/v1beta1
 kind: Kustomization
 resources:
   - configmap.yaml
+  - secret.yaml
   - deployment.yaml
   - service.yaml
   - hpa.yaml

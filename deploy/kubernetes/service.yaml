@@ -1,7 +1,5 @@
-# Each replica keeps its own jobs in memory, so a job's follow-up calls
-# (GET/DELETE /v1/jobs/{id}, /cancel, /events, /solution) must reach the pod that took
-# the POST /v1/jobs. ClientIP affinity pins a client to one pod for as long as a
-# job lives (MTSP_JOB_TTL_S). POST /v1/solve is stateless and could go anywhere.
+# Any replica answers for any job: they all read and write the one PostgreSQL
+# database (secret.yaml), so the Service balances every route freely, no affinity.
 apiVersion: v1
 kind: Service
 metadata:
@@ -19,7 +17,3 @@ spec:
       port: 80
       targetPort: http
       protocol: TCP
-  sessionAffinity: ClientIP
-  sessionAffinityConfig:
-    clientIP:
-      timeoutSeconds: 3600
