@@ -163,16 +163,21 @@ impl Settings {
     }
 }
 
-/// The default memory budget of the running solves: 640 MiB, which leaves room for the
-/// process, requests and the store's cache inside the shipped Deployment's 1 GiB limit.
+/// The default memory budget of the running solves: 640 MiB inside the shipped Deployment's
+/// 1 GiB limit. Measured (BENCHMARKS.md, "Durable jobs"), what the budget does not cover, the
+/// idle process and the submissions being decoded and stored beside a running solve, took
+/// about 300 MiB at 500,000-task bodies: 640 + 300 stays under 1024.
 pub const DEFAULT_MEMORY_BUDGET: u64 = 640 * 1024 * 1024;
 
 /// What a solve of `problem` from a body of `body_len` bytes is expected to hold at its peak:
 /// the body while it is decoded, the problem and the solver's working set per task and agent,
 /// and a distance table when the problem has one. The per-item figures are measured
-/// (BENCHMARKS.md, "Memory per task").
+/// (BENCHMARKS.md, "Durable jobs"): a lone solve's peak RSS above the idle server, less its
+/// body, came to 677, 558 and 640 bytes per task at 50,000, 200,000 and 500,000 tasks (100
+/// agents); PER_TASK is the largest with about 18% to spare. Every run had 100 agents, whose
+/// share is too small to separate, so PER_AGENT stays a guess that is at most 0.2% of them.
 pub fn expected_bytes(problem: &Problem, body_len: usize) -> u64 {
-    const PER_TASK: u64 = 700;
+    const PER_TASK: u64 = 800;
     const PER_AGENT: u64 = 4096;
     let (k, n) = (problem.agents().len() as u64, problem.tasks().len() as u64);
     let nodes = problem.nodes() as u64;

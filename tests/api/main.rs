@@ -4,6 +4,7 @@ mod browser;
 mod errors;
 mod helpers;
 mod lifecycle;
+mod memory;
 mod obstacles;
 mod openapi;
 mod pictures;
