@@ -174,8 +174,9 @@ pub const DEFAULT_MEMORY_BUDGET: u64 = 640 * 1024 * 1024;
 /// and a distance table when the problem has one. The per-item figures are measured
 /// (BENCHMARKS.md, "Durable jobs"): a lone solve's peak RSS above the idle server, less its
 /// body, came to 677, 558 and 640 bytes per task at 50,000, 200,000 and 500,000 tasks (100
-/// agents); PER_TASK is the largest with about 18% to spare. Every run had 100 agents, whose
-/// share is too small to separate, so PER_AGENT stays a guess that is at most 0.2% of them.
+/// agents); PER_TASK is the largest with about 18% to spare. 2,000 agents instead of 100 at
+/// 50,000 tasks added about 1.8 kB per agent (as much as the noise between two runs), which
+/// PER_AGENT covers.
 pub fn expected_bytes(problem: &Problem, body_len: usize) -> u64 {
     const PER_TASK: u64 = 800;
     const PER_AGENT: u64 = 4096;
