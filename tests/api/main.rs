@@ -6,6 +6,7 @@ mod errors;
 mod helpers;
 mod keys;
 mod lifecycle;
+mod memory;
 mod obstacles;
 mod openapi;
 mod pictures;
