@@ -1,6 +1,7 @@
 //! The page in a real browser: headless Chromium, driven over WebDriver by chromedriver, uses
 //! `GET /` of the real server as a person would (generate, submit, wait for the end, look at
-//! the map, watch the routes of a running job, cancel a long job, provoke an error) and leaves
+//! the map, watch the routes of a running job, cancel a long job, provoke an error, draw a
+//! fleet's starts, ends, open routes and left-out tasks) and leaves
 //! a screenshot in `<target dir>/artifacts/page.png`. The browser's log (read from chromedriver)
 //! must hold no error but the refusals the test provokes.
 //!
@@ -477,6 +478,200 @@ async fn the_page_works_with_an_api_key() {
             .iter()
             .all(|e| e.contains("/v1/jobs") && e.contains("401")),
         "only the keyless call failed: {errors:?}"
+    );
+    browser.close().await.unwrap();
+}
+
+/// The map's fleet marks, read in one script: each route line's agent, points and whether it
+/// closes; the centres of the start squares and end diamonds; the hollow (left out) tasks; every
+/// task circle's centre; the caption and whether the fleet legend shows.
+const FLEET_MARKS: &str = "
+    const map = document.getElementById('map');
+    const centre = (e) => { const b = e.getBBox(); return [b.x + b.width / 2, b.y + b.height / 2]; };
+    const points = (d) => d.replace(/[MZ]/g, '').split('L').map((q) => q.split(',').map(Number));
+    return {
+      routes: [...map.querySelectorAll('path[data-route]')].map((p) => ({
+        agent: p.dataset.agent, points: points(p.getAttribute('d')),
+        closed: p.getAttribute('d').endsWith('Z')})),
+      starts: [...map.querySelectorAll('rect[data-start]')].map((e) => [e.dataset.start, centre(e)]),
+      ends: [...map.querySelectorAll('path[data-end]')].map((e) => [e.dataset.end, centre(e)]),
+      hollow: [...map.querySelectorAll('circle[data-unassigned]')].map((c) => [c.dataset.task, c.getAttribute('fill')]),
+      circles: Object.fromEntries([...map.querySelectorAll('circle[data-task]')].map((c) =>
+        [c.dataset.task, [+c.getAttribute('cx'), +c.getAttribute('cy')]])),
+      caption: document.getElementById('map-caption').textContent,
+      legend: !(document.getElementById('map-legend') || {hidden: true}).hidden,
+    };";
+
+/// Two screen points within the rounding of the map's attributes (one decimal).
+fn near(p: &Value, q: &Value) -> bool {
+    let (p, q) = (p.as_array().unwrap(), q.as_array().unwrap());
+    (0..2).all(|i| (p[i].as_f64().unwrap() - q[i].as_f64().unwrap()).abs() < 0.25)
+}
+
+/// A fleet problem on the page: agent `a` runs from its own start to its own end, `b`'s route is
+/// open and stops at its last task, `c` is an ordinary closed route; the tasks the plan leaves
+/// out (the gripper task no agent can do, and those beyond the agents' `max_tasks`) are hollow,
+/// and the caption counts them. Then a problem without fleet fields shows none of it.
+#[tokio::test]
+async fn the_page_shows_a_fleets_starts_ends_open_routes_and_left_out_tasks() {
+    let Some(program) = chromedriver() else {
+        return;
+    };
+    let _one = ONE_BROWSER.lock().await;
+    let app = spawn_app().await;
+    let driver = Driver::start(&program);
+    let browser = driver.browser().await;
+    browser.goto(&app.url("/")).await.unwrap();
+
+    let problem = json!({
+        "agents": [
+            {"id": "a", "depot": [0, 0], "start": [0, 50], "end": [50, 0], "max_tasks": 2},
+            {"id": "b", "depot": [100, 0], "end": "open", "max_tasks": 2},
+            {"id": "c", "depot": [100, 100], "max_tasks": 1}],
+        "tasks": [
+            {"id": "t0", "location": [10, 40]}, {"id": "t1", "location": [40, 10]},
+            {"id": "t2", "location": [90, 20]}, {"id": "t3", "location": [80, 40]},
+            {"id": "t4", "location": [90, 90]}, {"id": "t5", "location": [60, 60]},
+            {"id": "grip", "location": [50, 50], "skills": ["gripper"]}],
+        "options": {"unassigned": "allow", "time_limit_s": 0.5}});
+    type_into(&browser, "#problem", &problem.to_string()).await;
+    click(&browser, "submit").await;
+    browser
+        .wait()
+        .at_most(Duration::from_secs(60))
+        .for_element(Locator::Css("#map[data-state='solved']"))
+        .await
+        .expect("the map shows the solution");
+    let href = browser
+        .find(Locator::Id("download-json"))
+        .await
+        .unwrap()
+        .attr("href")
+        .await
+        .unwrap()
+        .expect("a download link");
+    let id = href
+        .trim_start_matches("/v1/jobs/")
+        .trim_end_matches("/solution")
+        .to_string();
+    let solution = app.solution(&id).await;
+    let seen = browser.execute(FLEET_MARKS, vec![]).await.unwrap();
+
+    // Starts and ends: only agent a's are away from its depot.
+    let starts = seen["starts"].as_array().unwrap();
+    let ends = seen["ends"].as_array().unwrap();
+    assert_eq!(starts.len(), 1, "{seen}");
+    assert_eq!(ends.len(), 1, "{seen}");
+    assert_eq!((&starts[0][0], &ends[0][0]), (&json!("a"), &json!("a")));
+    assert!(
+        !near(&starts[0][1], &ends[0][1]),
+        "start and end are apart: {seen}"
+    );
+
+    // One line per agent that travels: every busy one, and a even when idle.
+    let routes = seen["routes"].as_array().unwrap();
+    let mut drawn: Vec<String> = routes
+        .iter()
+        .map(|r| r["agent"].as_str().unwrap().to_string())
+        .collect();
+    let mut travel: Vec<String> = solution
+        .routes
+        .iter()
+        .filter(|r| !r.tasks.is_empty() || r.agent == "a")
+        .map(|r| r.agent.to_string())
+        .collect();
+    drawn.sort_unstable();
+    travel.sort_unstable();
+    assert_eq!(drawn, travel, "{seen}");
+    let line = |agent: &str| routes.iter().find(|r| r["agent"] == agent).unwrap();
+    let a = line("a");
+    let pts = a["points"].as_array().unwrap();
+    assert_eq!(a["closed"], false, "a does not return to its depot: {a}");
+    assert!(near(&pts[0], &starts[0][1]), "a leaves from its start: {a}");
+    assert!(
+        near(pts.last().unwrap(), &ends[0][1]),
+        "a stops at its end: {a}"
+    );
+    let b_route = solution.routes.iter().find(|r| r.agent == "b").unwrap();
+    let last = b_route
+        .tasks
+        .last()
+        .expect("b serves tasks (room is short)");
+    let b = line("b");
+    assert_eq!(b["closed"], false, "b's route is open: {b}");
+    assert!(
+        near(
+            b["points"].as_array().unwrap().last().unwrap(),
+            &seen["circles"][last.to_string()]
+        ),
+        "b stops at its last task {last}: {seen}"
+    );
+    if solution
+        .routes
+        .iter()
+        .any(|r| r.agent == "c" && !r.tasks.is_empty())
+    {
+        assert_eq!(
+            line("c")["closed"],
+            true,
+            "c goes back to its depot: {seen}"
+        );
+    }
+
+    // The left-out tasks: hollow, counted in the caption, the gripper task among them.
+    let unassigned = solution
+        .unassigned
+        .as_ref()
+        .expect("a fleet solution lists them");
+    let mut expected: Vec<String> = unassigned.iter().map(|u| u.task.to_string()).collect();
+    let hollow = seen["hollow"].as_array().unwrap();
+    let mut shown: Vec<String> = hollow
+        .iter()
+        .map(|h| h[0].as_str().unwrap().to_string())
+        .collect();
+    expected.sort_unstable();
+    shown.sort_unstable();
+    assert_eq!(shown, expected, "{seen}");
+    assert!(shown.contains(&"grip".to_string()), "{seen}");
+    assert!(
+        hollow.iter().all(|h| h[1] == "none"),
+        "hollow markers: {seen}"
+    );
+    assert_eq!(seen["circles"].as_object().unwrap().len(), 7);
+    let caption = seen["caption"].as_str().unwrap();
+    assert!(
+        caption.contains(&format!("unassigned {}", unassigned.len())),
+        "the caption counts them: {caption}"
+    );
+    assert_eq!(seen["legend"], true, "{seen}");
+
+    // Without fleet fields: closed routes, no starts, ends, hollow tasks, count or legend.
+    submit_generated(&browser, "3", "20", "0.3").await;
+    browser
+        .wait()
+        .at_most(Duration::from_secs(60))
+        .for_element(Locator::Css("#map[data-state='solved']"))
+        .await
+        .expect("the plain problem's solution");
+    let seen = browser.execute(FLEET_MARKS, vec![]).await.unwrap();
+    assert_eq!(seen["starts"], json!([]), "{seen}");
+    assert_eq!(seen["ends"], json!([]), "{seen}");
+    assert_eq!(seen["hollow"], json!([]), "{seen}");
+    let routes = seen["routes"].as_array().unwrap();
+    assert!(
+        !routes.is_empty() && routes.iter().all(|r| r["closed"] == true),
+        "{seen}"
+    );
+    assert!(
+        !seen["caption"].as_str().unwrap().contains("unassigned"),
+        "{seen}"
+    );
+    assert_eq!(seen["legend"], false, "{seen}");
+
+    assert_eq!(
+        severe_log(&driver, &browser).await,
+        Vec::<String>::new(),
+        "no errors"
     );
     browser.close().await.unwrap();
 }
