@@ -1,8 +1,8 @@
 //! The page in a real browser: headless Chromium, driven over WebDriver by chromedriver, uses
 //! `GET /` of the real server as a person would (generate, submit, wait for the end, look at
 //! the map, watch the routes of a running job, cancel a long job, provoke an error, draw a
-//! fleet's starts, ends, open routes and left-out tasks) and leaves
-//! a screenshot in `<target dir>/artifacts/page.png`. The browser's log (read from chromedriver)
+//! fleet's starts, ends, open routes and left-out tasks) and leaves screenshots in
+//! `<target dir>/artifacts/page.png` and `page-fleet.png`. The browser's log (read from chromedriver)
 //! must hold no error but the refusals the test provokes.
 //!
 //! Without chromedriver the test says why and passes, except under CI (`CI` set), where a
@@ -644,6 +644,13 @@ async fn the_page_shows_a_fleets_starts_ends_open_routes_and_left_out_tasks() {
         "the caption counts them: {caption}"
     );
     assert_eq!(seen["legend"], true, "{seen}");
+    let png = browser.screenshot().await.unwrap();
+    let artifacts = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .parent()
+        .unwrap()
+        .join("artifacts");
+    std::fs::create_dir_all(&artifacts).unwrap();
+    std::fs::write(artifacts.join("page-fleet.png"), png).unwrap();
 
     // Without fleet fields: closed routes, no starts, ends, hollow tasks, count or legend.
     submit_generated(&browser, "3", "20", "0.3").await;
