@@ -839,39 +839,19 @@ impl Store {
                THEN {{now}} END, \
              run_after = {{now}} + 1000 * crashes"
         );
-        let rows = match &self.db {
-            Db::Postgres(p) => {
-                let sql = self.q(&format!(
-                    "WITH lapsed AS MATERIALIZED (SELECT id FROM jobs WHERE status = 'running' \
-                     AND lease_expires_at < {{now}} ORDER BY seq LIMIT 100 FOR UPDATE SKIP LOCKED) \
-                     UPDATE jobs SET {set} FROM lapsed WHERE jobs.id = lapsed.id \
-                     AND jobs.status = 'running' RETURNING jobs.id, jobs.status"
-                ));
-                let rows = sqlx::query(sql).fetch_all(p).await?;
-                rows.iter()
-                    .map(|r| {
-                        Ok((
-                            r.try_get::<String, _>("id")?,
-                            r.try_get::<String, _>("status")?,
-                        ))
-                    })
-                    .collect::<Result<Vec<_>, sqlx::Error>>()?
-            }
-            Db::Sqlite(p) => {
-                let sql = self.q(&format!(
-                    "UPDATE jobs SET {set} WHERE status = 'running' RETURNING id, status"
-                ));
-                let rows = sqlx::query(sql).fetch_all(p).await?;
-                rows.iter()
-                    .map(|r| {
-                        Ok((
-                            r.try_get::<String, _>("id")?,
-                            r.try_get::<String, _>("status")?,
-                        ))
-                    })
-                    .collect::<Result<Vec<_>, sqlx::Error>>()?
-            }
+        let sql = match self.engine() {
+            Engine::Postgres => self.q(&format!(
+                "WITH lapsed AS MATERIALIZED (SELECT id FROM jobs WHERE status = 'running' \
+                 AND lease_expires_at < {{now}} ORDER BY seq LIMIT 100 FOR UPDATE SKIP LOCKED) \
+                 UPDATE jobs SET {set} FROM lapsed WHERE jobs.id = lapsed.id \
+                 AND jobs.status = 'running' RETURNING jobs.id, jobs.status"
+            )),
+            Engine::Sqlite => self.q(&format!(
+                "UPDATE jobs SET {set} WHERE status = 'running' RETURNING id, status"
+            )),
         };
+        let rows: Vec<(String, String)> =
+            with_pool!(&self.db, p => sqlx::query_as(sql).fetch_all(p).await?);
         rows.into_iter()
             .map(|(id, s)| {
                 let id = id

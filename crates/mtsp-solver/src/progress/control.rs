@@ -186,11 +186,12 @@ impl<'a> RunControl<'a> {
 }
 
 /// How far `max_cost` may be above the optimum, relative to `lower_bound`: `(max − lb) / lb`,
-/// or none without a positive bound.
+/// or none without a positive bound. A plan below the bound is one the bound does not cover (a
+/// fleet plan that still leaves servable tasks out): no gap then, rather than a negative one.
 pub(crate) fn gap(max_cost: f64, lower_bound: Option<f64>) -> Option<f64> {
     lower_bound
-        .filter(|&lb| lb > 0.0)
-        .map(|lb| (max_cost - lb) / lb)
+        .filter(|&lb| lb > 0.0 && max_cost >= lb * (1.0 - 1e-9))
+        .map(|lb| ((max_cost - lb) / lb).max(0.0))
 }
 
 /// The routes of `tours` as a `Solution` numbers them: there are as many tours as agents, and
@@ -215,6 +216,23 @@ fn routes(tours: &[Vec<u32>], costs: &[f64]) -> Vec<Route> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_gap_is_never_negative() {
+        assert_eq!(gap(12.0, Some(10.0)), Some(0.2));
+        assert_eq!(
+            gap(10.0 - 1e-12, Some(10.0)),
+            Some(0.0),
+            "rounding below the bound"
+        );
+        assert_eq!(
+            gap(8.0, Some(10.0)),
+            None,
+            "a plan the bound does not cover"
+        );
+        assert_eq!(gap(8.0, None), None);
+        assert_eq!(gap(8.0, Some(0.0)), None);
+    }
 
     /// What the observer heard, in order.
     #[derive(Default)]
