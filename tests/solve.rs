@@ -510,6 +510,8 @@ fn a_mils_certificate_recomputes_to_the_value_it_prints() {
             convergence: vec![],
             lower_bound: None,
             unassigned: Vec::new(),
+            warm_start: None,
+            changes: None,
         };
         assert!(
             check(&problem, &s).is_empty(),

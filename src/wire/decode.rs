@@ -1106,6 +1106,7 @@ fn fleet(
             max_distance: a.max_distance,
             max_duration: a.max_duration,
             skills: a.skills.clone().unwrap_or_default(),
+            ..AgentSpec::default()
         });
     }
     let ids: std::collections::HashMap<&str, usize> = agents
@@ -1138,6 +1139,7 @@ fn fleet(
             service: t.service.unwrap_or(0.0),
             skills: t.skills.clone().unwrap_or_default(),
             agents,
+            agent: None,
         });
     }
     Some(Fleet {

@@ -85,7 +85,9 @@ pub struct ReasonDto {
     pub detail: String,
 }
 
-const CODES: [ReasonCode; 6] = [
+const CODES: [ReasonCode; 8] = [
+    ReasonCode::Pinned,
+    ReasonCode::Unavailable,
     ReasonCode::MaxDistance,
     ReasonCode::MaxDuration,
     ReasonCode::MaxTasks,
@@ -307,6 +309,8 @@ impl SolutionDto {
             convergence: Vec::new(),
             lower_bound: self.lower_bound,
             unassigned,
+            warm_start: None,
+            changes: None,
         })
     }
 }

@@ -82,6 +82,20 @@ pub enum Fault {
         route: usize,
         task: usize,
     },
+    /// Re-planning: the route does not begin with its agent's locked tasks, in their order.
+    Locked {
+        route: usize,
+        position: usize,
+    },
+    /// Re-planning: a task pinned to another agent.
+    Pinned {
+        route: usize,
+        task: usize,
+    },
+    /// Re-planning: an unavailable agent with tasks.
+    Unavailable {
+        route: usize,
+    },
     /// Fleet problems: a schedule entry that does not match the route's visits and times.
     Schedule {
         route: usize,
@@ -176,6 +190,16 @@ impl fmt::Display for Fault {
             Fault::Schedule { route, stop } => {
                 write!(f, "route {route}: schedule entry {stop} is wrong")
             }
+            Fault::Locked { route, position } => write!(
+                f,
+                "route {route}: position {position} is not the agent's locked task"
+            ),
+            Fault::Pinned { route, task } => {
+                write!(f, "route {route}: task {task} is pinned to another agent")
+            }
+            Fault::Unavailable { route } => {
+                write!(f, "route {route}: the agent is unavailable but has tasks")
+            }
             Fault::NoSuchUnassigned { task } => {
                 write!(f, "unassigned task {task} cannot be listed")
             }
@@ -251,7 +275,8 @@ pub fn check(problem: &Problem, solution: &Solution) -> Vec<Fault> {
                 ));
                 route.path.windows(2).map(|w| segment(w[0], w[1])).sum()
             }
-            _ => match problem.fleet() {
+            // A warm start alone is solved as today's problem and measured as one.
+            _ => match problem.fleet().filter(|f| !f.only_routes()) {
                 Some(fleet) => {
                     let (cost, found) = fleet_faults(problem, fleet, ri, route);
                     faults.extend(found);
@@ -265,7 +290,7 @@ pub fn check(problem: &Problem, solution: &Solution) -> Vec<Fault> {
         total += cost;
     }
     for u in &solution.unassigned {
-        if u.task >= n || problem.fleet().is_none() {
+        if u.task >= n || problem.fleet().is_none_or(|f| f.only_routes()) {
             faults.push(Fault::NoSuchUnassigned { task: u.task });
         } else {
             served[u.task] += 1;
@@ -390,8 +415,23 @@ fn fleet_faults(problem: &Problem, fleet: &Fleet, ri: usize, route: &Route) -> (
             stop: schedule.len().min(route.tasks.len()),
         });
     }
+    if !spec.available && !route.tasks.is_empty() {
+        faults.push(Fault::Unavailable { route: ri });
+    }
+    let locked = spec.route.as_deref().unwrap_or(&[]);
+    for (p, t) in locked.iter().take(spec.locked).enumerate() {
+        if route.tasks.get(p) != Some(t) {
+            faults.push(Fault::Locked {
+                route: ri,
+                position: p,
+            });
+        }
+    }
     for (i, &t) in route.tasks.iter().enumerate() {
         let task = &fleet.tasks[t];
+        if task.agent.is_some_and(|h| h != g) {
+            faults.push(Fault::Pinned { route: ri, task: t });
+        }
         if task.agents.as_ref().is_some_and(|l| !l.contains(&g))
             || !task.skills.iter().all(|s| spec.skills.contains(s))
         {
@@ -414,7 +454,8 @@ fn fleet_faults(problem: &Problem, fleet: &Fleet, ri: usize, route: &Route) -> (
     }
     match end {
         Some(e) if !route.tasks.is_empty() => distance += hop(at, e),
-        Some(e) if e != start => distance += hop(start, e),
+        // An unavailable agent is out of the operation: its empty route costs nothing.
+        Some(e) if e != start && spec.available => distance += hop(start, e),
         _ => {}
     }
     let travel = distance / spec.speed;

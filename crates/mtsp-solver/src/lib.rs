@@ -26,6 +26,7 @@
 mod bound;
 mod check;
 mod construct;
+mod evaluate;
 mod fleet;
 mod improve;
 pub mod metric;
@@ -38,13 +39,17 @@ mod search;
 mod tour;
 
 pub use check::{check, Cost, Fault};
+pub use evaluate::evaluate;
 pub use fleet::{stranded, unservable};
 pub use metric::{Distance, Matrix, Metric};
 pub use model::problem::{
     Agent, AgentSpec, End, FieldError, FieldPath, Fleet, Place, Problem, ProblemError, Task,
     TaskSpec,
 };
-pub use model::solution::{Reason, ReasonCode, Route, RouteDetail, Solution, Stop, Unassigned};
+pub use model::solution::{
+    Changes, Costs, Evaluation, Reason, ReasonCode, Reassigned, Route, RouteDetail, Solution, Stop,
+    Unassigned, Violation, ViolationCode,
+};
 pub use options::{Algorithm, Options, UnassignedPolicy};
 pub use progress::{Control, Observer, Phase, Progress, Silent, StopReason, StopSignal};
 
@@ -69,7 +74,9 @@ pub fn solve(
         (a, b) => a.or(b),
     };
     let watch = RunControl::new(cut_off, options.max_passes, observer, stop);
-    if let Some(f) = problem.fleet() {
+    // A warm start alone keeps the main pipeline (and today's result form); any other fleet
+    // field needs the fleet search.
+    if let Some(f) = problem.fleet().filter(|f| !f.only_routes()) {
         return fleet::solve(problem, f, options, watch);
     }
     match problem.distance() {

@@ -6,12 +6,12 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use crate::bound;
-use crate::construct::{giant, partition};
+use crate::construct::{giant, partition, warm};
 use crate::improve;
 use crate::metric::neighbors::Candidates;
 use crate::metric::Metric;
 use crate::model::problem::Problem;
-use crate::model::solution::{Route, Solution};
+use crate::model::solution::{Changes, Costs, Route, Solution};
 use crate::options::{Algorithm, Options};
 use crate::plan::objective::RouteCosts;
 use crate::plan::Plan;
@@ -80,10 +80,21 @@ pub(crate) fn run(
     let lower_bound = Some(bound::lower_bound(m, spatial, &cands, k, n, triangle));
     watch.set_lower_bound(lower_bound);
     let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
+    // A warm start replaces the construction: the caller's routes, with the tasks in none of
+    // them inserted. Every later step only keeps better plans (and the polish only shortens
+    // routes), so the result is never worse than that start.
+    let warm_plan = problem
+        .fleet()
+        .filter(|f| f.is_warm())
+        .map(|f| f.warm_routes());
+    let warm_start = warm_plan.as_ref().map(|w| warm::build(m, &cands, w, k, n));
 
     let (plan, passes, stopped) = match options.algorithm {
         Algorithm::Paper => {
-            let mut tours = partition();
+            let mut tours = match &warm_start {
+                Some((tours, _)) => tours.clone(),
+                None => partition(),
+            };
             let halt = watch.halter();
             let costs: Vec<f64> = tours
                 .par_iter_mut()
@@ -107,7 +118,9 @@ pub(crate) fn run(
             // One shared depot makes the partition useless (every task is nearest to every
             // depot, so the first agent gets them all); a split giant tour is the start then.
             let shared = giant::shared_depot(m, coordinates.then_some(&points[..]), k, k + n);
-            let (tours, costs) = if shared {
+            let (tours, costs) = if let Some((tours, costs)) = warm_start {
+                (tours, costs)
+            } else if shared {
                 giant::build(
                     m,
                     &cands,
@@ -154,7 +167,26 @@ pub(crate) fn run(
             (plan, passes, stopped)
         }
     };
-    finish(m, plan, passes, stopped, watch, lower_bound)
+    let mut solution = finish(m, plan, passes, stopped, watch, lower_bound);
+    if let Some(given) = warm_plan {
+        let routes: Vec<Route> = given
+            .iter()
+            .enumerate()
+            .map(|(g, r)| {
+                let tour: Vec<u32> = r.iter().map(|&t| (k + t) as u32).collect();
+                Route {
+                    agent: g,
+                    tasks: r.clone(),
+                    cost: tour::tour_cost(m, g, &tour),
+                    path: Vec::new(),
+                    detail: None,
+                }
+            })
+            .collect();
+        solution.warm_start = Some(Costs::of(&routes, n));
+        solution.changes = Some(Changes::between(&given, &solution.routes, n));
+    }
+    solution
 }
 
 /// Builds the solution with every cost recomputed from the final tours, in visiting order.
@@ -193,5 +225,7 @@ fn finish(
         lower_bound,
         unassigned: Vec::new(),
         convergence: watch.into_curve(),
+        warm_start: None,
+        changes: None,
     }
 }

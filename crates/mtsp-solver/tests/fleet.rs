@@ -9,7 +9,8 @@ use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use mtsp_solver::{check, solve, stranded, unservable, Agent, AgentSpec, Algorithm, Distance, End};
+use mtsp_solver::{check, evaluate, solve, stranded, unservable, Agent, AgentSpec, Algorithm};
+use mtsp_solver::{Distance, End};
 use mtsp_solver::{Fleet, Matrix, Options, Place, Problem, ReasonCode, Silent, StopSignal};
 use mtsp_solver::{Task, TaskSpec, UnassignedPolicy};
 
@@ -22,7 +23,9 @@ enum Kind {
 }
 
 /// A random fleet problem from `seed`: `k` agents, `n` tasks, distances of `kind`.
-fn problem(seed: u64, k: usize, n: usize, kind: Kind) -> Problem {
+/// With `replan`, also the re-planning fields: a random starting plan over some of the tasks,
+/// locked prefixes the agents may serve, pins and unavailable agents.
+fn problem(seed: u64, k: usize, n: usize, kind: Kind, replan: bool) -> Problem {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let point = |rng: &mut ChaCha8Rng| match kind {
         Kind::Sphere => [rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)],
@@ -79,6 +82,7 @@ fn problem(seed: u64, k: usize, n: usize, kind: Kind) -> Problem {
                 .filter(|_| rng.random_bool(0.6))
                 .map(|s| s.to_string())
                 .collect(),
+            ..AgentSpec::default()
         })
         .collect();
     let task_specs: Vec<TaskSpec> = (0..n)
@@ -96,6 +100,7 @@ fn problem(seed: u64, k: usize, n: usize, kind: Kind) -> Problem {
             agents: rng
                 .random_bool(0.15)
                 .then(|| (0..k).filter(|_| rng.random_bool(0.5)).collect()),
+            agent: None,
         })
         .collect();
     let distance = match kind {
@@ -126,11 +131,62 @@ fn problem(seed: u64, k: usize, n: usize, kind: Kind) -> Problem {
             Distance::Matrix(Arc::new(Matrix::from_rows(rows).unwrap()))
         }
     };
-    let fleet = Fleet {
+    let mut fleet = Fleet {
         agents: specs,
         tasks: task_specs,
     };
+    if replan {
+        add_replanning(&mut fleet, &mut rng);
+    }
     Problem::with_fleet(agents, tasks, distance, Some(fleet)).expect("a valid fleet problem")
+}
+
+/// Random re-planning fields that validation accepts: routes over a random subset of the
+/// tasks, some agents unavailable, locked prefixes of eligible tasks on available agents, and
+/// pins to available agents of tasks not locked elsewhere.
+fn add_replanning(fleet: &mut Fleet, rng: &mut ChaCha8Rng) {
+    let (k, n) = (fleet.agents.len(), fleet.tasks.len());
+    let mut routes = vec![Vec::new(); k];
+    for t in 0..n {
+        if rng.random_bool(0.8) {
+            routes[rng.random_range(0..k)].push(t);
+        }
+    }
+    for (g, route) in routes.into_iter().enumerate() {
+        let a = &mut fleet.agents[g];
+        a.available = k == 1 || rng.random_bool(0.8);
+        let eligible = |t: usize, a: &AgentSpec| {
+            let spec = &fleet.tasks[t];
+            spec.agents.as_ref().is_none_or(|l| l.contains(&g))
+                && spec.skills.iter().all(|s| a.skills.contains(s))
+        };
+        let limit = if a.available {
+            rng.random_range(0..3)
+        } else {
+            0
+        };
+        a.locked = route
+            .iter()
+            .take(limit)
+            .take_while(|&&t| eligible(t, a))
+            .count();
+        if rng.random_bool(0.9) {
+            a.route = Some(route);
+        } else {
+            a.locked = 0;
+        }
+    }
+    let locked_on: Vec<Option<usize>> = (0..n)
+        .map(|t| (0..k).find(|&g| fleet.agents[g].locked_prefix().contains(&t)))
+        .collect();
+    for (spec, on) in fleet.tasks.iter_mut().zip(locked_on) {
+        if rng.random_bool(0.15) {
+            let g = on.unwrap_or_else(|| rng.random_range(0..k));
+            if fleet.agents[g].available {
+                spec.agent = Some(g);
+            }
+        }
+    }
 }
 
 fn options(algorithm: Algorithm, budget: u8, seed: u64) -> Options {
@@ -155,8 +211,9 @@ proptest! {
         kind in prop::sample::select(vec![Kind::Plane, Kind::Sphere, Kind::Metric, Kind::Hostile]),
         paper in any::<bool>(),
         budget in 0u8..3,
+        replan in any::<bool>(),
     ) {
-        let p = problem(seed, k, n, kind);
+        let p = problem(seed, k, n, kind, replan);
         // An agent whose start → end leg alone breaks its limits makes the problem infeasible:
         // the service refuses it, so there is no plan to check.
         prop_assume!(stranded(&p).is_empty());
@@ -184,6 +241,22 @@ proptest! {
         let again = solve(&p, &o, &mut Silent, &StopSignal::new());
         prop_assert_eq!(&again.routes, &s.routes);
         prop_assert_eq!(&again.unassigned, &s.unassigned);
+        // From a warm start that keeps every rule and serves every task, the plan is never
+        // worse, and the reported start is that plan measured.
+        if let Some(f) = p.fleet().filter(|f| f.is_warm()) {
+            let given = evaluate(&p, &f.warm_routes());
+            let warm = s.warm_start.expect("a warm start reports its costs");
+            prop_assert!((warm.max_cost - given.solution.max_cost).abs() <= 1e-9 * warm.max_cost.max(1.0));
+            if given.violations.is_empty() {
+                prop_assert!(s.unassigned.is_empty());
+                prop_assert!(
+                    s.max_cost <= warm.max_cost * (1.0 + 1e-12)
+                        && (s.max_cost < warm.max_cost || s.total_cost <= warm.total_cost * (1.0 + 1e-12)),
+                    "warm {warm:?} → {} {}", s.max_cost, s.total_cost
+                );
+            }
+            prop_assert!(s.changes.is_some());
+        }
     }
 }
 

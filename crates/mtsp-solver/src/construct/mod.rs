@@ -5,3 +5,4 @@ pub mod giant;
 mod greedy_edge;
 pub mod partition;
 mod split;
+pub mod warm;

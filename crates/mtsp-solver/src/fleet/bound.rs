@@ -8,6 +8,12 @@
 //!   over those agents, for every servable task.
 //! - Per agent, where the triangle inequality holds: any route from its start to its end is at
 //!   least d(start, end) long, so the makespan is at least d(start, end) / speed.
+//! - Locked prefixes: every route of an agent with one pays it whole (its distance and
+//!   service), and its free part leaves from the last locked task; the per-agent and per-task
+//!   bounds measure from there and add the prefix. In the spanning-forest bound every locked
+//!   task is also a root (reached at 0 from the starts): a forest with more roots is never
+//!   heavier, so the free parts still weigh at least W, and the prefixes add
+//!   Σ_g (prefix distance_g + v_g × prefix service_g) to the work.
 //!
 //! - The work shared out, when every task is servable: drop each route's last leg (to its end);
 //!   what is left of all routes is a spanning tree of the tasks rooted at the merged starts, so
@@ -30,6 +36,10 @@ impl<M: Metric> Metric for Starts<'_, '_, M> {
     #[inline]
     fn dist(&self, from: usize, to: usize) -> f64 {
         let (k, e) = (self.0.k, &self.0.ends);
+        let locked = |v: usize| v >= k && !self.0.free[v - k];
+        if (from < k && locked(to)) || (to < k && locked(from)) {
+            return 0.0;
+        }
         match (from < k, to < k) {
             (false, true) => e.dist(to, from),
             _ => e.dist(from, to),
@@ -45,10 +55,9 @@ impl<M: Metric> Metric for Starts<'_, '_, M> {
 pub(crate) fn lower_bound<M: Metric>(s: &Setting<M>, servable: &[bool]) -> f64 {
     let k = s.k;
     let mut lb = 0.0f64;
-    if s.triangle {
-        for g in 0..k {
-            lb = lb.max(s.rules.duration(g, s.ends.idle(g), 0.0));
-        }
+    for g in 0..k {
+        let rest = if s.triangle { s.ends.idle(g) } else { 0.0 };
+        lb = lb.max(s.rules.duration(g, rest, 0.0));
     }
     for (i, _) in servable.iter().enumerate().filter(|(_, &ok)| ok) {
         let t = k + i;
@@ -60,10 +69,15 @@ pub(crate) fn lower_bound<M: Metric>(s: &Setting<M>, servable: &[bool]) -> f64 {
             lb = lb.max(best);
         }
     }
-    if servable.iter().all(|&ok| ok) {
+    if (0..s.n).all(|i| servable[i] || !s.free[i]) {
         let w = prim(&Starts(s), k, s.n);
         let speeds: f64 = (0..k).map(|g| s.rules.speed[g]).sum();
+        let r = &s.rules;
+        let fixed: f64 = (0..k)
+            .map(|g| r.fixed_dist[g] + r.speed[g] * r.fixed_serv[g])
+            .sum();
         let service: f64 = (0..s.n)
+            .filter(|&i| s.free[i])
             .map(|i| {
                 (0..k)
                     .filter(|&g| s.rules.may_serve(g, k + i))
@@ -72,7 +86,7 @@ pub(crate) fn lower_bound<M: Metric>(s: &Setting<M>, servable: &[bool]) -> f64 {
             })
             .sum();
         if service.is_finite() {
-            lb = lb.max((w + service) / speeds);
+            lb = lb.max((w + service + fixed) / speeds);
         }
     }
     lb
@@ -198,7 +212,7 @@ mod tests {
             let end: Vec<Option<usize>> = (0..k)
                 .map(|g| match spec.0[g].2 { 0 => Some(g), 1 => Some(k + n + g), _ => None })
                 .collect();
-            let s = Setting::new(Ends::new(&base, k, start, end), Rules::new(&fleet, k), k, n, true);
+            let s = Setting::new(Ends::new(&base, k, start, end), Rules::new(&fleet, k, vec![0.0; k]), k, n, true);
             let servable: Vec<bool> = (0..n).map(|i| s.unservable(k + i).is_none()).collect();
             let lb = lower_bound(&s, &servable);
             if servable.iter().all(|&x| x) {
@@ -228,7 +242,7 @@ mod tests {
             let fleet = build(&spec.0[..k], &spec.1[..n], k);
             let start: Vec<usize> = (0..k).map(|g| k + n + g).collect();
             let end: Vec<Option<usize>> = (0..k).map(|g| if open { None } else { Some(g) }).collect();
-            let s = Setting::new(Ends::new(&base, k, start, end), Rules::new(&fleet, k), k, n, false);
+            let s = Setting::new(Ends::new(&base, k, start, end), Rules::new(&fleet, k, vec![0.0; k]), k, n, false);
             let servable: Vec<bool> = (0..n).map(|i| s.unservable(k + i).is_none()).collect();
             let lb = lower_bound(&s, &servable);
             if servable.iter().all(|&x| x) {
@@ -281,7 +295,7 @@ mod tests {
         };
         let k = 3;
         let ends = Ends::new(&base, k, vec![0, 1, 2], vec![Some(0), Some(1), Some(2)]);
-        let s = Setting::new(ends, Rules::new(&fleet, k), k, 2, true);
+        let s = Setting::new(ends, Rules::new(&fleet, k, vec![0.0; k]), k, 2, true);
         let lb = lower_bound(&s, &[true, true]);
         let d = (1200.0f64).hypot(400.0);
         // uav-2 does pole-17 in 2d/10 + 45, uav-1 in 2d/15 + 90: the smaller is the bound's term.

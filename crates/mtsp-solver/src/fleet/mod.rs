@@ -20,7 +20,7 @@ use std::sync::Arc;
 
 use crate::metric::{Euclid, Geographic, Metric, UserMatrix};
 use crate::model::problem::{End, FieldError, FieldPath, Fleet, Place, Problem};
-use crate::model::solution::{Reason, ReasonCode, Solution};
+use crate::model::solution::{Reason, ReasonCode, Route, RouteDetail, Solution, Stop};
 use crate::options::Options;
 use crate::progress::control::RunControl;
 use crate::Distance;
@@ -31,6 +31,7 @@ use crate::Distance;
 pub(crate) struct Ends<'a, M: Metric> {
     base: &'a M,
     k: usize,
+    /// The base node each agent's free part starts at: its start, or its last locked task.
     start: Vec<usize>,
     /// The base node each agent ends at; `None` for an open end.
     end: Vec<Option<usize>>,
@@ -108,21 +109,33 @@ pub(crate) struct Rules {
     allowed: Vec<bool>,
     /// Row-major n × k: why agent g may not serve task t, if it may not.
     refusal: Vec<Option<ReasonCode>>,
+    /// Per agent, its locked prefix: how many tasks, their distance from the start to the last
+    /// of them, and their service time. Every route measure of the search is of the free part
+    /// after the prefix; `duration` and `fits` add the prefix back.
+    fixed_tasks: Vec<usize>,
+    fixed_dist: Vec<f64>,
+    fixed_serv: Vec<f64>,
 }
 
 impl Rules {
-    pub fn new(fleet: &Fleet, k: usize) -> Rules {
+    /// The rules of `fleet` for `k` agents whose locked prefixes are `fixed_dist` long.
+    pub fn new(fleet: &Fleet, k: usize, fixed_dist: Vec<f64>) -> Rules {
         let n = fleet.tasks.len();
         let restricted = fleet
             .tasks
             .iter()
-            .any(|t| !t.skills.is_empty() || t.agents.is_some());
+            .any(|t| !t.skills.is_empty() || t.agents.is_some() || t.agent.is_some())
+            || fleet.agents.iter().any(|a| !a.available);
         let mut refusal = Vec::new();
         if restricted {
             refusal = vec![None; n * k];
             for (t, spec) in fleet.tasks.iter().enumerate() {
                 for (g, a) in fleet.agents.iter().enumerate() {
-                    let code = if spec.agents.as_ref().is_some_and(|l| !l.contains(&g)) {
+                    let code = if !a.available {
+                        Some(ReasonCode::Unavailable)
+                    } else if spec.agent.is_some_and(|h| h != g) {
+                        Some(ReasonCode::Pinned)
+                    } else if spec.agents.as_ref().is_some_and(|l| !l.contains(&g)) {
                         Some(ReasonCode::NotAllowed)
                     } else if !spec.skills.iter().all(|s| a.skills.contains(s)) {
                         Some(ReasonCode::Skills)
@@ -133,7 +146,24 @@ impl Rules {
                 }
             }
         }
+        let fixed_serv = fleet
+            .agents
+            .iter()
+            .map(|a| {
+                a.locked_prefix()
+                    .iter()
+                    .map(|&t| fleet.tasks[t].service * a.service_factor)
+                    .sum()
+            })
+            .collect();
         Rules {
+            fixed_tasks: fleet
+                .agents
+                .iter()
+                .map(|a| a.locked_prefix().len())
+                .collect(),
+            fixed_dist,
+            fixed_serv,
             k,
             speed: fleet.agents.iter().map(|a| a.speed).collect(),
             factor: fleet.agents.iter().map(|a| a.service_factor).collect(),
@@ -170,18 +200,25 @@ impl Rules {
         self.service[t - self.k] * self.factor[g]
     }
 
-    /// The duration of a route of agent `g` with this distance and service time.
+    /// The time agent `g` takes to travel `distance`.
     #[inline]
-    pub fn duration(&self, g: usize, distance: f64, service: f64) -> f64 {
-        distance / self.speed[g] + service
+    pub fn travel(&self, g: usize, distance: f64) -> f64 {
+        distance / self.speed[g]
     }
 
-    /// Returns true if a route of agent `g` with `tasks` tasks, this distance and this duration
-    /// keeps every limit.
+    /// The duration of a route of agent `g` whose free part has this distance and service
+    /// time (its locked prefix added).
+    #[inline]
+    pub fn duration(&self, g: usize, distance: f64, service: f64) -> f64 {
+        (distance + self.fixed_dist[g]) / self.speed[g] + service + self.fixed_serv[g]
+    }
+
+    /// Returns true if a route of agent `g` whose free part has `tasks` tasks, this distance
+    /// and this duration (`duration`'s) keeps every limit.
     #[inline]
     pub fn fits(&self, g: usize, tasks: usize, distance: f64, duration: f64) -> bool {
-        tasks <= self.max_tasks[g]
-            && distance <= self.max_distance[g]
+        tasks + self.fixed_tasks[g] <= self.max_tasks[g]
+            && distance + self.fixed_dist[g] <= self.max_distance[g]
             && duration <= self.max_duration[g]
     }
 
@@ -192,6 +229,8 @@ impl Rules {
         if let Some(code) = self.refusal.get(i * self.k + g).copied().flatten() {
             let detail = match code {
                 ReasonCode::NotAllowed => "not in the task's agents".to_string(),
+                ReasonCode::Pinned => "the task is pinned to another agent".to_string(),
+                ReasonCode::Unavailable => "the agent is unavailable".to_string(),
                 _ => "lacks a skill the task needs".to_string(),
             };
             return Some(Reason {
@@ -201,8 +240,12 @@ impl Rules {
             });
         }
         let duration = self.duration(g, distance, self.serve(g, t));
-        let (code, detail) = if self.max_tasks[g] == 0 {
-            (ReasonCode::MaxTasks, "max_tasks is 0".to_string())
+        let distance = distance + self.fixed_dist[g];
+        let (code, detail) = if self.max_tasks[g] <= self.fixed_tasks[g] {
+            (
+                ReasonCode::MaxTasks,
+                format!("max_tasks is {}", self.max_tasks[g]),
+            )
         } else if distance > self.max_distance[g] {
             (
                 ReasonCode::MaxDistance,
@@ -236,10 +279,31 @@ pub(crate) struct Setting<'a, M: Metric> {
     /// Per task (node − k), the least distance into it from any task; per task the least out.
     min_in: Vec<f64>,
     min_out: Vec<f64>,
+    /// Per agent, its locked prefix (task nodes), which the search never touches; per task
+    /// (node − k), whether it is free (in no locked prefix).
+    pub prefix: Vec<Vec<u32>>,
+    pub free: Vec<bool>,
+    /// Per agent, the base node its route really starts at (before any locked prefix).
+    pub origin: Vec<usize>,
 }
 
 impl<'a, M: Metric> Setting<'a, M> {
+    /// A setting without locked prefixes.
+    #[cfg(test)]
     pub fn new(ends: Ends<'a, M>, rules: Rules, k: usize, n: usize, triangle: bool) -> Self {
+        Setting::locked(ends, rules, k, n, triangle, Locks::none(k, n))
+    }
+
+    /// `new` with locked prefixes (`ends` then starts each agent's free part at the last of
+    /// its locked tasks).
+    pub fn locked(
+        ends: Ends<'a, M>,
+        rules: Rules,
+        k: usize,
+        n: usize,
+        triangle: bool,
+        locks: Locks,
+    ) -> Self {
         let (mut min_in, mut min_out) = (Vec::new(), Vec::new());
         if !triangle {
             min_in = vec![f64::INFINITY; n];
@@ -262,7 +326,15 @@ impl<'a, M: Metric> Setting<'a, M> {
             triangle,
             min_in,
             min_out,
+            prefix: locks.prefix,
+            free: locks.free,
+            origin: locks.origin,
         }
+    }
+
+    /// The base metric's distance between base nodes `a` and `b` (the locked prefixes' legs).
+    pub fn base_dist(&self, a: usize, b: usize) -> f64 {
+        self.ends.base.dist(a, b)
     }
 
     /// A lower bound on the distance of any route of agent `g` that serves task node `t`:
@@ -283,6 +355,65 @@ impl<'a, M: Metric> Setting<'a, M> {
         into + out
     }
 
+    /// Agent `g`'s route through task nodes `tasks` (its whole route, locked prefix first):
+    /// distance from its real start to its end summed in visiting order, times, and schedule.
+    /// An unavailable agent's empty route costs nothing.
+    pub fn route(&self, g: usize, tasks: &[u32]) -> Route {
+        let (k, rules) = (self.k, &self.rules);
+        let mut time = 0.0;
+        let mut distance = 0.0;
+        let mut service_time = 0.0;
+        let mut schedule = Vec::with_capacity(tasks.len());
+        let mut prev = None;
+        for &t in tasks {
+            let t = t as usize;
+            let leg = match prev {
+                None => self.base_dist(self.origin[g], t),
+                Some(p) => self.ends.dist(p, t),
+            };
+            distance += leg;
+            time += rules.travel(g, leg);
+            let arrival = time;
+            let serve = rules.serve(g, t);
+            service_time += serve;
+            time += serve;
+            schedule.push(Stop {
+                task: t - k,
+                arrival,
+                departure: time,
+            });
+            prev = Some(t);
+        }
+        distance += match prev {
+            None if self.prefix[g].is_empty() => self.ends.idle(g),
+            // An empty route of an agent with locked tasks: only an evaluated plan has one.
+            None => match self.ends.end[g] {
+                Some(e) if e != self.origin[g] => self.base_dist(self.origin[g], e),
+                _ => 0.0,
+            },
+            Some(p) => self.ends.dist(p, g),
+        };
+        let travel_time = rules.travel(g, distance);
+        Route {
+            agent: g,
+            tasks: tasks.iter().map(|&t| t as usize - k).collect(),
+            cost: travel_time + service_time,
+            path: Vec::new(),
+            detail: Some(RouteDetail {
+                distance,
+                travel_time,
+                service_time,
+                schedule,
+            }),
+        }
+    }
+
+    /// Whether task node `t` is free (the search may place it).
+    #[inline]
+    pub fn is_free(&self, t: usize) -> bool {
+        self.free[t - self.k]
+    }
+
     /// Why no agent can serve task node `t`, one reason per agent, or `None` if one might.
     pub fn unservable(&self, t: usize) -> Option<Vec<Reason>> {
         let mut reasons = Vec::new();
@@ -296,9 +427,31 @@ impl<'a, M: Metric> Setting<'a, M> {
     }
 }
 
+/// The locked prefixes of a fleet problem, in the search's node numbers.
+pub(crate) struct Locks {
+    pub prefix: Vec<Vec<u32>>,
+    pub free: Vec<bool>,
+    pub origin: Vec<usize>,
+}
+
+impl Locks {
+    fn none(k: usize, n: usize) -> Locks {
+        Locks {
+            prefix: vec![Vec::new(); k],
+            free: vec![true; n],
+            origin: (0..k).collect(),
+        }
+    }
+}
+
 /// The base node numbering of a fleet problem: depots, tasks, then the extra start and end
-/// points (points problems), with each agent's start node and end node (`None` when open).
-fn layout(problem: &Problem, fleet: &Fleet) -> (Vec<[f64; 2]>, Vec<usize>, Vec<Option<usize>>) {
+/// points (points problems), with each agent's free start node (its start, or its last locked
+/// task) and end node (`None` when open), and the locked prefixes. An unavailable agent stays
+/// at its depot: its route is empty and costs nothing.
+type Layout = (Vec<[f64; 2]>, Vec<usize>, Vec<Option<usize>>, Locks);
+
+fn layout(problem: &Problem, fleet: &Fleet) -> Layout {
+    let k = problem.agents().len();
     let mut points = problem.points();
     let node = |p: Place, points: &mut Vec<[f64; 2]>| match p {
         Place::Row(r) => r,
@@ -309,15 +462,88 @@ fn layout(problem: &Problem, fleet: &Fleet) -> (Vec<[f64; 2]>, Vec<usize>, Vec<O
     };
     let mut start = Vec::new();
     let mut end = Vec::new();
+    let mut locks = Locks::none(k, problem.tasks().len());
     for (g, a) in fleet.agents.iter().enumerate() {
-        start.push(a.start.map_or(g, |p| node(p, &mut points)));
+        if !a.available {
+            start.push(g);
+            end.push(Some(g));
+            continue;
+        }
+        let origin = a.start.map_or(g, |p| node(p, &mut points));
+        locks.origin[g] = origin;
+        let prefix = a.locked_prefix();
+        for &t in prefix {
+            locks.free[t] = false;
+        }
+        locks.prefix[g] = prefix.iter().map(|&t| (k + t) as u32).collect();
+        start.push(prefix.last().map_or(origin, |&t| k + t));
         end.push(match a.end {
             End::Depot => Some(g),
             End::Open => None,
             End::At(p) => Some(node(p, &mut points)),
         });
     }
-    (points, start, end)
+    (points, start, end, locks)
+}
+
+/// What runs on a fleet problem's `Setting`, whatever its base metric.
+pub(crate) trait OnSetting {
+    type Out;
+    /// `points`: the plane coordinates of the base nodes (Euclidean problems only).
+    fn run<M: Metric>(self, s: &Setting<M>, points: Option<&[[f64; 2]]>) -> Self::Out;
+}
+
+/// Builds the `Setting` of `problem` with `fleet` and runs `job` on it; `None` for obstacle
+/// distances, which have no fleet path.
+pub(crate) fn with_setting<J: OnSetting>(
+    problem: &Problem,
+    fleet: &Fleet,
+    job: J,
+) -> Option<J::Out> {
+    let k = problem.agents().len();
+    let n = problem.tasks().len();
+    let (points, start, end, locks) = layout(problem, fleet);
+    fn go<M: Metric, J: OnSetting>(
+        base: &M,
+        fleet: &Fleet,
+        (k, n): (usize, usize),
+        (start, end, locks): (Vec<usize>, Vec<Option<usize>>, Locks),
+        triangle: bool,
+        points: Option<&[[f64; 2]]>,
+        job: J,
+    ) -> J::Out {
+        let fixed: Vec<f64> = (0..k)
+            .map(|g| {
+                let mut at = locks.origin[g];
+                let mut d = 0.0;
+                for &t in &locks.prefix[g] {
+                    d += base.dist(at, t as usize);
+                    at = t as usize;
+                }
+                d
+            })
+            .collect();
+        let ends = Ends::new(base, k, start, end);
+        let rules = Rules::new(fleet, k, fixed);
+        let s = Setting::locked(ends, rules, k, n, triangle, locks);
+        job.run(&s, points)
+    }
+    let parts = (start, end, locks);
+    Some(match problem.distance() {
+        Distance::Euclidean => {
+            let base = Euclid::new(points.clone());
+            go(&base, fleet, (k, n), parts, true, Some(&points), job)
+        }
+        Distance::Geographic => {
+            let base = Geographic::new(&points);
+            go(&base, fleet, (k, n), parts, true, None, job)
+        }
+        Distance::Matrix(m) => {
+            let base = UserMatrix::new(Arc::clone(m));
+            go(&base, fleet, (k, n), parts, false, None, job)
+        }
+        Distance::Obstacles(_) => return None,
+    })
 }
 
 /// The tasks of `problem` that no agent can serve even alone, each as a fault at its pointer
@@ -335,124 +561,107 @@ pub fn stranded(problem: &Problem) -> Vec<FieldError> {
 }
 
 fn infeasible(problem: &Problem) -> (Vec<FieldError>, Vec<FieldError>) {
-    let Some(fleet) = problem.fleet() else {
-        return Default::default();
-    };
-    let k = problem.agents().len();
-    let n = problem.tasks().len();
-    let (points, start, end) = layout(problem, fleet);
-    match problem.distance() {
-        Distance::Euclidean => {
-            let base = Euclid::new(points);
-            faults(&base, fleet, k, n, start, end, true)
-        }
-        Distance::Geographic => {
-            let base = Geographic::new(&points);
-            faults(&base, fleet, k, n, start, end, true)
-        }
-        Distance::Matrix(m) => {
-            let base = UserMatrix::new(Arc::clone(m));
-            faults(&base, fleet, k, n, start, end, false)
-        }
-        Distance::Obstacles(_) => Default::default(),
+    match problem.fleet() {
+        Some(fleet) => with_setting(problem, fleet, Faults).unwrap_or_default(),
+        None => Default::default(),
     }
 }
 
-fn faults<M: Metric>(
-    base: &M,
-    fleet: &Fleet,
-    k: usize,
-    n: usize,
-    start: Vec<usize>,
-    end: Vec<Option<usize>>,
-    triangle: bool,
-) -> (Vec<FieldError>, Vec<FieldError>) {
-    let setting = Setting::new(
-        Ends::new(base, k, start, end),
-        Rules::new(fleet, k),
-        k,
-        n,
-        triangle,
-    );
-    let mut agents = Vec::new();
-    for g in 0..k {
-        let d = setting.ends.idle(g);
-        let t = setting.rules.duration(g, d, 0.0);
-        let path = FieldPath::new().key("agents").index(g);
-        if d > setting.rules.max_distance[g] {
-            agents.push(FieldError::new(
-                path.key("max_distance"),
-                format!("its start → end leg alone is {d} long, above it"),
-            ));
-        } else if t > setting.rules.max_duration[g] {
-            agents.push(FieldError::new(
-                path.key("max_duration"),
-                format!("its start → end leg alone takes {t}, above it"),
-            ));
-        }
-    }
-    let mut out = Vec::new();
-    for i in 0..n {
-        if let Some(reasons) = setting.unservable(k + i) {
-            let first = &reasons[0];
-            let path = FieldPath::new().key("tasks").index(i);
-            let path = match first.code {
-                ReasonCode::Skills => path.key("skills"),
-                ReasonCode::NotAllowed => path.key("agents"),
-                _ => path,
+/// The faults `stranded` and `unservable` report.
+struct Faults;
+
+impl OnSetting for Faults {
+    type Out = (Vec<FieldError>, Vec<FieldError>);
+
+    fn run<M: Metric>(self, setting: &Setting<M>, _: Option<&[[f64; 2]]>) -> Self::Out {
+        let (k, n) = (setting.k, setting.n);
+        let rules = &setting.rules;
+        let mut agents = Vec::new();
+        for g in 0..k {
+            let d = setting.ends.idle(g) + rules.fixed_dist[g];
+            let t = rules.duration(g, setting.ends.idle(g), 0.0);
+            let path = FieldPath::new().key("agents").index(g);
+            let what = if setting.prefix[g].is_empty() {
+                "its start → end leg alone"
+            } else {
+                "its locked tasks and the way to its end alone"
             };
-            let agent = first
-                .agent
-                .map_or(String::new(), |g| format!(" agent {g}:"));
-            out.push(FieldError::new(
-                path,
-                format!(
-                    "no agent can serve this task even alone ({}:{agent} {})",
-                    first.code.as_str(),
-                    first.detail
-                ),
-            ));
-            if out.len() >= crate::model::problem::MAX_REPORTED_ERRORS {
-                break;
+            if d > rules.max_distance[g] {
+                agents.push(FieldError::new(
+                    path.key("max_distance"),
+                    format!("{what} is {d} long, above it"),
+                ));
+            } else if t > rules.max_duration[g] {
+                agents.push(FieldError::new(
+                    path.key("max_duration"),
+                    format!("{what} takes {t}, above it"),
+                ));
+            } else if rules.fixed_tasks[g] > rules.max_tasks[g] {
+                agents.push(FieldError::new(
+                    path.key("max_tasks"),
+                    format!("it has {} locked tasks, above it", rules.fixed_tasks[g]),
+                ));
             }
         }
+        let mut out = Vec::new();
+        for i in (0..n).filter(|&i| setting.free[i]) {
+            if let Some(reasons) = setting.unservable(k + i) {
+                let first = &reasons[0];
+                let path = FieldPath::new().key("tasks").index(i);
+                let path = match first.code {
+                    ReasonCode::Skills => path.key("skills"),
+                    ReasonCode::NotAllowed => path.key("agents"),
+                    ReasonCode::Pinned => path.key("agent"),
+                    _ => path,
+                };
+                let agent = first
+                    .agent
+                    .map_or(String::new(), |g| format!(" agent {g}:"));
+                out.push(FieldError::new(
+                    path,
+                    format!(
+                        "no agent can serve this task even alone ({}:{agent} {})",
+                        first.code.as_str(),
+                        first.detail
+                    ),
+                ));
+                if out.len() >= crate::model::problem::MAX_REPORTED_ERRORS {
+                    break;
+                }
+            }
+        }
+        (agents, out)
     }
-    (agents, out)
 }
 
-/// Solves a fleet problem (`lib::solve`'s arm when `Problem::fleet` is set).
+/// Solves a fleet problem (`lib::solve`'s arm when `Problem::fleet` is set and holds more
+/// than a warm start).
 pub(crate) fn solve(
     problem: &Problem,
     fleet: &Fleet,
     options: &Options,
     watch: RunControl,
 ) -> Solution {
-    let k = problem.agents().len();
-    let n = problem.tasks().len();
-    let (points, start, end) = layout(problem, fleet);
-    let rules = Rules::new(fleet, k);
-    match problem.distance() {
-        Distance::Euclidean => {
-            let base = Euclid::new(points.clone());
-            let ends = Ends::new(&base, k, start, end);
-            let setting = Setting::new(ends, rules, k, n, true);
-            search::run(&setting, Some(&points), options, watch)
-        }
-        Distance::Geographic => {
-            let base = Geographic::new(&points);
-            let ends = Ends::new(&base, k, start, end);
-            let setting = Setting::new(ends, rules, k, n, true);
-            search::run(&setting, None, options, watch)
-        }
-        Distance::Matrix(m) => {
-            let base = UserMatrix::new(Arc::clone(m));
-            let ends = Ends::new(&base, k, start, end);
-            let setting = Setting::new(ends, rules, k, n, false);
-            search::run(&setting, None, options, watch)
-        }
-        // Refused when the problem is built (`Fleet::check`).
-        Distance::Obstacles(_) => unreachable!("fleet fields are refused with obstacles"),
+    struct Solve<'o, 'w> {
+        options: &'o Options,
+        watch: RunControl<'w>,
+        warm: Option<Vec<Vec<usize>>>,
     }
+    impl OnSetting for Solve<'_, '_> {
+        type Out = Solution;
+        fn run<M: Metric>(self, s: &Setting<M>, points: Option<&[[f64; 2]]>) -> Solution {
+            search::run(s, points, self.options, self.watch, self.warm)
+        }
+    }
+    let warm = fleet.is_warm().then(|| fleet.warm_routes());
+    let job = Solve {
+        options,
+        watch,
+        warm,
+    };
+    // Refused when the problem is built (`Fleet::check`), unless only warm routes are set,
+    // which the main pipeline takes.
+    with_setting(problem, fleet, job).expect("fleet fields are refused with obstacles")
 }
 
 #[cfg(test)]

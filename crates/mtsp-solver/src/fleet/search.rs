@@ -17,7 +17,7 @@ use rand_chacha::ChaCha8Rng;
 use super::{bound, Setting};
 use crate::metric::neighbors::Candidates;
 use crate::metric::Metric;
-use crate::model::solution::{Reason, ReasonCode, Route, RouteDetail, Solution, Stop, Unassigned};
+use crate::model::solution::{Changes, Costs, Reason, ReasonCode, Route, Solution, Unassigned};
 use crate::options::Options;
 use crate::plan::objective::{Objective, RouteCosts};
 use crate::progress::control::RunControl;
@@ -301,7 +301,10 @@ impl<'s, 'a, M: Metric> Search<'s, 'a, M> {
         watch: &mut RunControl,
     ) -> (u32, Option<StopReason>) {
         let k = self.s.k;
-        let mut order: Vec<u32> = (k..k + self.s.n).map(|t| t as u32).collect();
+        let mut order: Vec<u32> = (k..k + self.s.n)
+            .filter(|&t| self.s.is_free(t))
+            .map(|t| t as u32)
+            .collect();
         let mut pass = 0;
         loop {
             if watch.passes_exhausted(pass) {
@@ -441,6 +444,30 @@ impl<'s, 'a, M: Metric> Search<'s, 'a, M> {
         }
     }
 
+    /// Takes the free part of each warm route (after its locked prefix) as the agent's tour,
+    /// leaving out the tasks it may no longer serve and, from the end, those that break its
+    /// limits; what is left out is placed by the construction like any other free task.
+    fn start_from(&mut self, st: &mut State, warm: &[Vec<usize>]) {
+        let (k, rules) = (self.s.k, &self.s.rules);
+        for (g, route) in warm.iter().enumerate() {
+            let mut tour: Vec<u32> = route
+                .iter()
+                .map(|&t| k + t)
+                .filter(|&t| self.s.is_free(t) && self.servable[t - k] && rules.may_serve(g, t))
+                .map(|t| t as u32)
+                .collect();
+            loop {
+                let (d, sv) = self.measure(g, &tour);
+                if tour.is_empty() || rules.fits(g, tour.len(), d, rules.duration(g, d, sv)) {
+                    self.set_route(st, g, tour, (d, sv));
+                    break;
+                }
+                tour.pop();
+            }
+        }
+        st.loads.resum();
+    }
+
     /// How far task node `t` is from its nearest start, for the far-first order.
     fn far(&self, t: usize) -> f64 {
         self.s
@@ -544,13 +571,16 @@ impl<'s, 'a, M: Metric> Search<'s, 'a, M> {
 }
 
 /// Runs the fleet pipeline (for either algorithm: the service refuses `paper` with fleet
-/// fields at `/options/algorithm`, so only a library caller can ask for it here). `points` are the plane coordinates of the base nodes (Euclidean
-/// problems), for k-d-tree candidate lists; otherwise rows are scanned.
+/// fields at `/options/algorithm`, so only a library caller can ask for it here). `points` are
+/// the plane coordinates of the base nodes (Euclidean problems), for k-d-tree candidate lists;
+/// otherwise rows are scanned. `warm`: the starting plan (per agent, task indices, locked
+/// prefixes included), which the result is never worse than when it keeps every rule.
 pub(crate) fn run<M: Metric>(
     s: &Setting<M>,
     points: Option<&[[f64; 2]]>,
     options: &Options,
     mut watch: RunControl,
+    warm: Option<Vec<Vec<usize>>>,
 ) -> Solution {
     let (k, n) = (s.k, s.n);
     let cands = match points {
@@ -561,7 +591,9 @@ pub(crate) fn run<M: Metric>(
         }
         None => Candidates::scan(&s.ends, k, n, options.neighbors, TASK_NEIGHBOURS),
     };
-    let servable: Vec<bool> = (0..n).map(|i| s.unservable(k + i).is_none()).collect();
+    let servable: Vec<bool> = (0..n)
+        .map(|i| s.free[i] && s.unservable(k + i).is_none())
+        .collect();
     let lower_bound = bound::lower_bound(s, &servable);
     watch.set_lower_bound(Some(lower_bound));
     let mut search = Search {
@@ -588,7 +620,12 @@ pub(crate) fn run<M: Metric>(
         pos: vec![u32::MAX; k + n],
         pool: Vec::new(),
     };
-    let mut order: Vec<usize> = (k..k + n).collect();
+    if let Some(warm) = &warm {
+        search.start_from(&mut st, warm);
+    }
+    let mut order: Vec<usize> = (k..k + n)
+        .filter(|&t| s.is_free(t) && st.route_of[t] == u32::MAX)
+        .collect();
     let nearest: Vec<f64> = (0..n)
         .map(|i| {
             (0..k)
@@ -623,11 +660,13 @@ pub(crate) fn run<M: Metric>(
             }
         }
     }
-    finish(s, &search, st, passes, stopped, watch, lower_bound)
+    finish(s, &search, st, passes, stopped, watch, lower_bound, warm)
 }
 
-/// Builds the solution: each route's distance, times and schedule summed in visiting order,
-/// and the tasks left out with their reasons.
+/// Builds the solution: each route's distance, times and schedule summed in visiting order
+/// (locked prefix first), the tasks left out with their reasons, and with a warm start its
+/// costs and the changes from it.
+#[allow(clippy::too_many_arguments)]
 fn finish<M: Metric>(
     s: &Setting<M>,
     search: &Search<M>,
@@ -636,6 +675,7 @@ fn finish<M: Metric>(
     stopped: Option<StopReason>,
     mut watch: RunControl,
     lower_bound: f64,
+    warm: Option<Vec<Vec<usize>>>,
 ) -> Solution {
     let k = s.k;
     let rules = &s.rules;
@@ -644,44 +684,8 @@ fn finish<M: Metric>(
         .iter()
         .enumerate()
         .map(|(g, tour)| {
-            let mut time = 0.0;
-            let mut distance = 0.0;
-            let mut service_time = 0.0;
-            let mut prev = g;
-            let mut schedule = Vec::with_capacity(tour.len());
-            for &t in tour {
-                let leg = s.ends.dist(prev, t as usize);
-                distance += leg;
-                time += rules.duration(g, leg, 0.0);
-                let arrival = time;
-                let serve = rules.serve(g, t as usize);
-                service_time += serve;
-                time += serve;
-                schedule.push(Stop {
-                    task: t as usize - k,
-                    arrival,
-                    departure: time,
-                });
-                prev = t as usize;
-            }
-            distance += if tour.is_empty() {
-                s.ends.idle(g)
-            } else {
-                s.ends.dist(prev, g)
-            };
-            let travel_time = rules.duration(g, distance, 0.0);
-            Route {
-                agent: g,
-                tasks: tour.iter().map(|&t| t as usize - k).collect(),
-                cost: travel_time + service_time,
-                path: Vec::new(),
-                detail: Some(RouteDetail {
-                    distance,
-                    travel_time,
-                    service_time,
-                    schedule,
-                }),
-            }
+            let full: Vec<u32> = s.prefix[g].iter().chain(tour).copied().collect();
+            s.route(g, &full)
         })
         .collect();
     let loads = RouteCosts::new(routes.iter().map(|r| r.cost).collect());
@@ -711,6 +715,23 @@ fn finish<M: Metric>(
         .collect();
     // The bound is over the servable tasks: it holds for this plan only if it serves them all.
     let all_servable_served = pool.iter().all(|&t| !search.servable[t as usize - k]);
+    let (warm_start, changes) = match &warm {
+        Some(plan) => {
+            let given: Vec<Route> = plan
+                .iter()
+                .enumerate()
+                .map(|(g, r)| {
+                    let nodes: Vec<u32> = r.iter().map(|&t| (k + t) as u32).collect();
+                    s.route(g, &nodes)
+                })
+                .collect();
+            (
+                Some(Costs::of(&given, s.n)),
+                Some(Changes::between(plan, &routes, s.n)),
+            )
+        }
+        None => (None, None),
+    };
     Solution {
         max_cost: routes.iter().map(|r| r.cost).fold(0.0, f64::max),
         total_cost: routes.iter().map(|r| r.cost).sum(),
@@ -722,5 +743,7 @@ fn finish<M: Metric>(
         lower_bound: all_servable_served.then_some(lower_bound),
         unassigned,
         convergence: watch.into_curve(),
+        warm_start,
+        changes,
     }
 }

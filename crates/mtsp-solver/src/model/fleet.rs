@@ -1,6 +1,8 @@
 //! The rules the heterogeneous-fleet fields must satisfy, checked once when a problem is built.
 
-use super::problem::{Agent, End, FieldError, FieldPath, Fleet, Place, Task, MAX_REPORTED_ERRORS};
+use super::problem::{
+    Agent, AgentSpec, End, FieldError, FieldPath, Fleet, Place, Task, TaskSpec, MAX_REPORTED_ERRORS,
+};
 use crate::metric::Distance;
 
 impl Fleet {
@@ -9,6 +11,32 @@ impl Fleet {
         self.agents.iter().any(|a| {
             matches!(a.start, Some(Place::Row(_))) || matches!(a.end, End::At(Place::Row(_)))
         })
+    }
+
+    /// Returns true if the only field set is some agent's `route`: a warm start of a problem
+    /// that is otherwise today's, which the main pipeline solves (the fleet search is not
+    /// needed, and the results keep today's form).
+    pub fn only_routes(&self) -> bool {
+        self.agents.iter().all(|a| {
+            a.locked == 0
+                && AgentSpec {
+                    route: None,
+                    ..a.clone()
+                } == AgentSpec::default()
+        }) && self.tasks.iter().all(|t| *t == TaskSpec::default())
+    }
+
+    /// Returns true if some agent has a `route`: the search starts from those routes.
+    pub fn is_warm(&self) -> bool {
+        self.agents.iter().any(|a| a.route.is_some())
+    }
+
+    /// The starting plan: every agent's route (empty where it has none), as task indices.
+    pub fn warm_routes(&self) -> Vec<Vec<usize>> {
+        self.agents
+            .iter()
+            .map(|a| a.route.clone().unwrap_or_default())
+            .collect()
     }
 
     /// Returns true if some agent starts or ends away from its depot (an open end counts).
@@ -121,6 +149,7 @@ impl Fleet {
             }
         }
         let k = agents.len();
+        self.check_plan(agents, tasks, &mut push);
         for (i, t) in self.tasks.iter().enumerate() {
             let at = |key: &'static str| FieldPath::new().key("tasks").index(i).key(key);
             if !(t.service.is_finite() && t.service >= 0.0) {
@@ -137,19 +166,98 @@ impl Fleet {
                 }
             }
         }
-        if matches!(distance, Distance::Obstacles(_)) && errors.is_empty() {
-            let plain = Fleet {
-                agents: vec![Default::default(); k],
-                tasks: vec![Default::default(); tasks.len()],
-            };
-            if *self != plain {
-                errors.push(FieldError::new(
-                    FieldPath::new().key("distance").key("type"),
-                    "the fleet fields (speed, service, limits, skills) are not supported with \
-                     obstacle distances yet",
-                ));
-            }
+        if matches!(distance, Distance::Obstacles(_)) && errors.is_empty() && !self.only_routes() {
+            errors.push(FieldError::new(
+                FieldPath::new().key("distance").key("type"),
+                "the fleet fields (speed, service, limits, skills, locks, pins, availability) \
+                 are not supported with obstacle distances yet",
+            ));
         }
         errors
+    }
+
+    /// The faults of the re-planning fields: routes (unknown or repeated tasks, a task in two
+    /// routes), `locked` (longer than the route, on an unavailable agent, a locked task the
+    /// agent may not serve or that is pinned elsewhere) and pins (to a missing or unavailable
+    /// agent).
+    fn check_plan(
+        &self,
+        agents: &[Agent],
+        tasks: &[Task],
+        push: &mut impl FnMut(FieldPath, String),
+    ) {
+        let n = tasks.len();
+        let k = agents.len();
+        let mut placed: Vec<Option<(usize, usize)>> = vec![None; n];
+        for (g, a) in self.agents.iter().enumerate() {
+            let agent = || FieldPath::new().key("agents").index(g);
+            let route = a.route.as_deref().unwrap_or(&[]);
+            for (p, &t) in route.iter().enumerate() {
+                let at = || agent().key("route").index(p);
+                if t >= n {
+                    push(at(), format!("task {t} does not exist"));
+                    continue;
+                }
+                match placed[t] {
+                    Some((h, q)) if h == g => push(
+                        at(),
+                        format!("task {:?} is already at route[{q}]", tasks[t].id),
+                    ),
+                    Some((h, _)) => push(
+                        at(),
+                        format!(
+                            "task {:?} is already in the route of agents[{h}]",
+                            tasks[t].id
+                        ),
+                    ),
+                    None => placed[t] = Some((g, p)),
+                }
+                if p >= a.locked {
+                    continue;
+                }
+                let spec = &self.tasks[t];
+                if spec.agents.as_ref().is_some_and(|l| !l.contains(&g))
+                    || !spec.skills.iter().all(|s| a.skills.contains(s))
+                {
+                    push(
+                        at(),
+                        format!(
+                            "task {:?} is locked on this agent, which may not serve it (skills                              or the task's agents)",
+                            tasks[t].id
+                        ),
+                    );
+                }
+                if spec.agent.is_some_and(|h| h != g) {
+                    push(
+                        FieldPath::new().key("tasks").index(t).key("agent"),
+                        format!("the task is locked on agents[{g}]"),
+                    );
+                }
+            }
+            if a.locked > route.len() {
+                push(
+                    agent().key("locked"),
+                    format!(
+                        "{} is longer than the route ({} tasks)",
+                        a.locked,
+                        route.len()
+                    ),
+                );
+            } else if a.locked > 0 && !a.available {
+                push(
+                    agent().key("locked"),
+                    "an unavailable agent serves no task, so it cannot keep locked ones".into(),
+                );
+            }
+        }
+        for (t, spec) in self.tasks.iter().enumerate() {
+            let Some(g) = spec.agent else { continue };
+            let at = || FieldPath::new().key("tasks").index(t).key("agent");
+            if g >= k {
+                push(at(), format!("agent {g} does not exist"));
+            } else if !self.agents[g].available {
+                push(at(), format!("agent {:?} is unavailable", agents[g].id));
+            }
+        }
     }
 }

@@ -59,6 +59,23 @@ pub struct AgentSpec {
     pub max_distance: Option<f64>,
     pub max_duration: Option<f64>,
     pub skills: Vec<String>,
+    /// The agent's current plan (task indices in visiting order): the search starts from it.
+    /// Tasks in no route are free; a warm start never makes the plan worse than it.
+    pub route: Option<Vec<usize>>,
+    /// The first `locked` tasks of `route` stay first, in that order, on this agent.
+    pub locked: usize,
+    /// An unavailable agent takes no task and costs nothing (it is out of the operation).
+    pub available: bool,
+}
+
+impl AgentSpec {
+    /// The locked tasks: the first `locked` of `route` (fewer if the route is shorter, which
+    /// validation refuses).
+    pub fn locked_prefix(&self) -> &[usize] {
+        self.route
+            .as_deref()
+            .map_or(&[][..], |r| &r[..self.locked.min(r.len())])
+    }
 }
 
 impl Default for AgentSpec {
@@ -72,6 +89,9 @@ impl Default for AgentSpec {
             max_distance: None,
             max_duration: None,
             skills: Vec::new(),
+            route: None,
+            locked: 0,
+            available: true,
         }
     }
 }
@@ -85,6 +105,8 @@ pub struct TaskSpec {
     pub skills: Vec<String>,
     /// The agents (by index) allowed to serve it; `None` is every agent.
     pub agents: Option<Vec<usize>>,
+    /// Pinned: the one agent (by index) that must serve it, anywhere in its route.
+    pub agent: Option<usize>,
 }
 
 /// The heterogeneous-fleet fields of a problem, one spec per agent and per task. A problem

@@ -48,6 +48,10 @@ pub enum ReasonCode {
     MaxTasks,
     Skills,
     NotAllowed,
+    /// The task is pinned to another agent.
+    Pinned,
+    /// The agent is unavailable.
+    Unavailable,
     /// Some agent could serve it alone, but the plan kept no room for it.
     NoRoom,
 }
@@ -60,6 +64,8 @@ impl ReasonCode {
             ReasonCode::MaxTasks => "max_tasks",
             ReasonCode::Skills => "skills",
             ReasonCode::NotAllowed => "not_allowed",
+            ReasonCode::Pinned => "pinned",
+            ReasonCode::Unavailable => "unavailable",
             ReasonCode::NoRoom => "no_room",
         }
     }
@@ -109,6 +115,161 @@ pub struct Solution {
     pub lower_bound: Option<f64>,
     /// Fleet problems only: the tasks no route serves (by task index), with reasons.
     pub unassigned: Vec<Unassigned>,
+    /// Warm starts only (some agent has a `route`): the starting plan's costs, measured as
+    /// given; the plan returned is never worse by the lexicographic rule (tasks served first).
+    pub warm_start: Option<Costs>,
+    /// Warm starts only: how the returned plan differs from the starting one.
+    pub changes: Option<Changes>,
+}
+
+/// A plan's two costs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Costs {
+    pub max_cost: f64,
+    pub total_cost: f64,
+    /// Tasks in no route of that plan.
+    pub unrouted: usize,
+}
+
+/// The churn a new plan asks of a running operation, against its starting plan.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct Changes {
+    /// Tasks that were in one agent's route and now are in another's (by index, in task order).
+    pub reassigned: Vec<Reassigned>,
+    /// Tasks that were in no starting route and now are served.
+    pub inserted: Vec<usize>,
+    /// Agents that keep at least two of their tasks but visit them in another order.
+    pub reordered: Vec<usize>,
+}
+
+impl Costs {
+    /// The costs of `routes`, over `n` tasks.
+    pub fn of(routes: &[Route], n: usize) -> Costs {
+        let mut routed = vec![false; n];
+        for &t in routes.iter().flat_map(|r| &r.tasks).filter(|&&t| t < n) {
+            routed[t] = true;
+        }
+        Costs {
+            max_cost: routes.iter().map(|r| r.cost).fold(0.0, f64::max),
+            total_cost: routes.iter().map(|r| r.cost).sum(),
+            unrouted: routed.iter().filter(|&&r| !r).count(),
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Reassigned {
+    pub task: usize,
+    pub from: usize,
+    pub to: usize,
+}
+
+impl Changes {
+    /// The changes from `start` (per agent, task indices) to `routes`, for `n` tasks.
+    pub fn between(start: &[Vec<usize>], routes: &[Route], n: usize) -> Changes {
+        const NONE: usize = usize::MAX;
+        let mut before = vec![NONE; n];
+        for (g, tour) in start.iter().enumerate() {
+            for &t in tour.iter().filter(|&&t| t < n) {
+                before[t] = g;
+            }
+        }
+        let mut changes = Changes::default();
+        let mut after = vec![NONE; n];
+        for r in routes {
+            for &t in r.tasks.iter().filter(|&&t| t < n) {
+                after[t] = r.agent;
+            }
+        }
+        for t in 0..n {
+            match (before[t], after[t]) {
+                (NONE, NONE) => {}
+                (NONE, _) => changes.inserted.push(t),
+                (_, NONE) => {}
+                (a, b) if a != b => changes.reassigned.push(Reassigned {
+                    task: t,
+                    from: a,
+                    to: b,
+                }),
+                _ => {}
+            }
+        }
+        for r in routes {
+            let kept: Vec<usize> = r
+                .tasks
+                .iter()
+                .copied()
+                .filter(|&t| t < n && before[t] == r.agent)
+                .collect();
+            let was: Vec<usize> = start
+                .get(r.agent)
+                .map(|s| {
+                    s.iter()
+                        .copied()
+                        .filter(|&t| t < n && after[t] == r.agent)
+                        .collect()
+                })
+                .unwrap_or_default();
+            if kept.len() >= 2 && kept != was {
+                changes.reordered.push(r.agent);
+            }
+        }
+        changes.reordered.sort_unstable();
+        changes
+    }
+}
+
+/// Why an evaluated plan is not a valid one.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ViolationCode {
+    /// A task in no route.
+    Missing,
+    /// A task in more than one place.
+    Repeated,
+    MaxTasks,
+    MaxDistance,
+    MaxDuration,
+    /// The agent lacks a skill the task needs.
+    Skills,
+    /// The agent is not in the task's `agents`.
+    NotAllowed,
+    /// The task is pinned (`agent`) to another agent.
+    Pinned,
+    /// An unavailable agent has tasks.
+    Unavailable,
+}
+
+impl ViolationCode {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ViolationCode::Missing => "missing",
+            ViolationCode::Repeated => "repeated",
+            ViolationCode::MaxTasks => "max_tasks",
+            ViolationCode::MaxDistance => "max_distance",
+            ViolationCode::MaxDuration => "max_duration",
+            ViolationCode::Skills => "skills",
+            ViolationCode::NotAllowed => "not_allowed",
+            ViolationCode::Pinned => "pinned",
+            ViolationCode::Unavailable => "unavailable",
+        }
+    }
+}
+
+/// One rule an evaluated plan breaks.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Violation {
+    pub code: ViolationCode,
+    pub task: Option<usize>,
+    pub agent: Option<usize>,
+    pub detail: String,
+}
+
+/// A given plan measured without solving: its costs and schedule as a `Solution` (routes as
+/// given, in agent order), and every rule it breaks.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Evaluation {
+    pub solution: Solution,
+    pub violations: Vec<Violation>,
 }
 
 impl Solution {

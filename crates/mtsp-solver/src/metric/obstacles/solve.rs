@@ -43,6 +43,29 @@ pub fn solve(o: &Obstacles, problem: &Problem, options: &Options, watch: RunCont
     solution
 }
 
+/// The routes of `plan` (per agent, task indices) with their waypoints, each costing the
+/// length of its walk: what `evaluate` returns for an obstacle problem.
+pub(crate) fn measure(o: &Obstacles, problem: &Problem, plan: &[Vec<usize>]) -> Vec<Route> {
+    let k = problem.agents().len();
+    let walks: Vec<Vec<usize>> = plan
+        .iter()
+        .enumerate()
+        .map(|(g, r)| walk(g, r, k))
+        .collect();
+    let paths = Paths::new(o, problem.points()).walks(&walks);
+    plan.iter()
+        .zip(paths)
+        .enumerate()
+        .map(|(g, (r, path))| Route {
+            agent: g,
+            tasks: r.clone(),
+            cost: path.windows(2).map(|s| euclidean(s[0], s[1])).sum(),
+            path,
+            detail: None,
+        })
+        .collect()
+}
+
 /// The node numbers of a route's closed walk; empty for an idle agent.
 fn walk(agent: usize, tasks: &[usize], k: usize) -> Vec<usize> {
     if tasks.is_empty() {
@@ -88,5 +111,7 @@ fn unbuilt(problem: &Problem, paths: Paths, watch: RunControl) -> Solution {
         lower_bound: None,
         unassigned: Vec::new(),
         convergence: watch.into_curve(),
+        warm_start: None,
+        changes: None,
     }
 }
