@@ -424,6 +424,29 @@ impl Problem {
         self.fleet.as_ref()
     }
 
+    /// This problem warm-started from `routes` (per agent, task indices): each agent's `route`
+    /// replaced, locked counts kept (a plan the solver returned keeps its locked prefixes, so it
+    /// is a valid start). What a resumed job and a re-plan use; the same validation applies.
+    pub fn warm_started(&self, routes: Vec<Vec<usize>>) -> Result<Problem, ProblemError> {
+        let (k, n) = (self.agents.len(), self.tasks.len());
+        let mut fleet = self.fleet.clone().unwrap_or_else(|| Fleet {
+            agents: vec![AgentSpec::default(); k],
+            tasks: vec![TaskSpec::default(); n],
+        });
+        let mut routes = routes.into_iter();
+        for a in &mut fleet.agents {
+            a.route = Some(routes.next().unwrap_or_default());
+        }
+        let mut p = Problem::with_fleet(
+            self.agents.clone(),
+            self.tasks.clone(),
+            self.distance.clone(),
+            Some(fleet),
+        )?;
+        p.integer_ids = self.integer_ids.clone();
+        Ok(p)
+    }
+
     /// The number of nodes: depots and tasks.
     pub fn nodes(&self) -> usize {
         self.agents.len() + self.tasks.len()
@@ -552,6 +575,21 @@ mod tests {
         let errors = Problem::check_members(&[agent("a", 0.0), agent("a", 1.0)], &[]);
         let pointers: Vec<String> = errors.iter().map(|e| e.path.pointer()).collect();
         assert_eq!(pointers, ["/tasks", "/agents/1/id"]);
+    }
+
+    #[test]
+    fn a_warm_start_is_validated_like_any_route() {
+        let p = Problem::new(
+            vec![agent("a", 0.0), agent("b", 5.0)],
+            vec![task("t", 1.0), task("u", 2.0)],
+            Distance::Euclidean,
+        )
+        .unwrap();
+        let warm = p.warm_started(vec![vec![1], vec![0]]).unwrap();
+        assert!(warm.fleet().unwrap().only_routes());
+        assert_eq!(warm.fleet().unwrap().warm_routes(), [vec![1], vec![0]]);
+        let err = p.warm_started(vec![vec![1], vec![1]]).unwrap_err();
+        assert_eq!(err.errors[0].path.pointer(), "/agents/1/route/0");
     }
 
     #[test]
