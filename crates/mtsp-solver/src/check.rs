@@ -275,14 +275,22 @@ pub fn check(problem: &Problem, solution: &Solution) -> Vec<Fault> {
                 ));
                 route.path.windows(2).map(|w| segment(w[0], w[1])).sum()
             }
-            // A warm start alone is solved as today's problem and measured as one.
-            _ => match problem.fleet().filter(|f| !f.only_routes()) {
+            // A warm start and agents out alone are solved as today's problem and measured as one.
+            _ => match problem.fleet().filter(|f| f.needs_search()) {
                 Some(fleet) => {
                     let (cost, found) = fleet_faults(problem, fleet, ri, route);
                     faults.extend(found);
                     cost
                 }
-                None => closed_walk_length(problem, route.agent, &route.tasks),
+                None => {
+                    let out = problem
+                        .fleet()
+                        .is_some_and(|f| !f.agents[route.agent].available);
+                    if out && !route.tasks.is_empty() {
+                        faults.push(Fault::Unavailable { route: ri });
+                    }
+                    closed_walk_length(problem, route.agent, &route.tasks)
+                }
             },
         };
         faults.extend(cost_fault(Cost::Route(ri), route.cost, cost));
@@ -290,7 +298,7 @@ pub fn check(problem: &Problem, solution: &Solution) -> Vec<Fault> {
         total += cost;
     }
     for u in &solution.unassigned {
-        if u.task >= n || problem.fleet().is_none_or(|f| f.only_routes()) {
+        if u.task >= n || problem.fleet().is_none_or(|f| !f.needs_search()) {
             faults.push(Fault::NoSuchUnassigned { task: u.task });
         } else {
             served[u.task] += 1;

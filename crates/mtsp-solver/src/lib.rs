@@ -26,6 +26,7 @@
 mod bound;
 mod check;
 mod construct;
+mod dropout;
 mod evaluate;
 mod fleet;
 mod improve;
@@ -74,11 +75,21 @@ pub fn solve(
         (a, b) => a.or(b),
     };
     let watch = RunControl::new(cut_off, options.max_passes, observer, stop);
-    // A warm start alone keeps the main pipeline (and today's result form); any other fleet
-    // field needs the fleet search.
-    if let Some(f) = problem.fleet().filter(|f| !f.only_routes()) {
-        return fleet::solve(problem, f, options, watch);
+    // A warm start and agents out alone keep the main pipeline (and today's result form); any
+    // other fleet field needs the fleet search, and so does a fleet with no agent left.
+    if let Some(f) = problem.fleet() {
+        if f.needs_search() {
+            return fleet::solve(problem, f, options, watch);
+        }
+        if f.agents.iter().any(|a| !a.available) {
+            return dropout::solve(problem, f, options, watch);
+        }
     }
+    solve_plain(problem, options, watch)
+}
+
+/// `solve` for a problem without fleet fields, or with only warm routes.
+fn solve_plain(problem: &Problem, options: &Options, watch: RunControl) -> Solution {
     match problem.distance() {
         Distance::Euclidean => {
             let euclid = Euclid::new(problem.points());

@@ -244,7 +244,16 @@ proptest! {
         // From a warm start that keeps every rule and serves every task, the plan is never
         // worse, and the reported start is that plan measured.
         if let Some(f) = p.fleet().filter(|f| f.is_warm()) {
-            let given = evaluate(&p, &f.warm_routes());
+            // The start as reported: the available agents' routes (an agent out keeps none).
+            let start: Vec<Vec<usize>> = f
+                .agents
+                .iter()
+                .map(|a| match a.available {
+                    true => a.route.clone().unwrap_or_default(),
+                    false => Vec::new(),
+                })
+                .collect();
+            let given = evaluate(&p, &start);
             let warm = s.warm_start.expect("a warm start reports its costs");
             prop_assert!((warm.max_cost - given.solution.max_cost).abs() <= 1e-9 * warm.max_cost.max(1.0));
             if given.violations.is_empty() {

@@ -106,12 +106,13 @@ mod tests {
     /// also its shortest, so it meets the limits if any order does); `None` if no assignment
     /// serves every task within the limits.
     fn brute_force<M: Metric>(s: &Setting<M>) -> Option<f64> {
-        let (k, n) = (s.k, s.n);
+        let k = s.k;
+        let free: Vec<usize> = (0..s.n).filter(|&i| s.free[i]).collect();
         let mut best: Option<f64> = None;
-        for code in 0..k.pow(n as u32) {
+        for code in 0..k.pow(free.len() as u32) {
             let mut tours = vec![Vec::new(); k];
             let mut c = code;
-            for i in 0..n {
+            for &i in &free {
                 tours[c % k].push((k + i) as u32);
                 c /= k;
             }
@@ -251,6 +252,55 @@ mod tests {
                 }
             } else {
                 prop_assert!(brute_force(&s).is_none());
+            }
+        }
+    }
+
+    /// The bound and the optimum of a problem, through the same `Setting` the solver builds.
+    struct BoundAndOptimum;
+
+    impl crate::fleet::OnSetting for BoundAndOptimum {
+        type Out = (f64, Option<f64>, bool);
+        fn run<M: Metric>(self, s: &Setting<M>, _: Option<&[[f64; 2]]>) -> Self::Out {
+            let servable: Vec<bool> = (0..s.n)
+                .map(|i| s.free[i] && s.unservable(s.k + i).is_none())
+                .collect();
+            let all = (0..s.n).all(|i| servable[i] || !s.free[i]);
+            (lower_bound(s, &servable), brute_force(s), all)
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(60))]
+        #[test]
+        fn the_bound_never_exceeds_the_optimum_with_locked_prefixes(
+            pts in prop::collection::vec((0.0..50.0f64, 0.0..50.0f64).prop_map(|(x, y)| [x, y]), 8),
+            k in 1usize..3,
+            n in 2usize..6,
+            locked in prop::collection::vec(0usize..3, 2),
+            spec in fleet_strategy(2, 5),
+        ) {
+            use crate::model::problem::{Agent, Task};
+            use crate::Problem;
+            let agents: Vec<Agent> = (0..k).map(|g| Agent { id: format!("a{g}"), depot: pts[g] }).collect();
+            let tasks: Vec<Task> = (0..n).map(|i| Task { id: format!("t{i}"), location: pts[k + i] }).collect();
+            let mut fleet = build(&spec.0[..k], &spec.1[..n], k);
+            // Agent g's route: every k-th task from g; its first `locked[g]` stay.
+            for g in 0..k {
+                let route: Vec<usize> = (g..n).step_by(k).collect();
+                let a = &mut fleet.agents[g];
+                a.locked = locked[g].min(route.len());
+                a.route = Some(route);
+            }
+            for (i, t) in fleet.tasks.iter_mut().enumerate() {
+                if fleet.agents.iter().any(|a| a.locked_prefix().contains(&i)) {
+                    t.agents = None;
+                }
+            }
+            let p = Problem::with_fleet(agents, tasks, crate::Distance::Euclidean, Some(fleet.clone())).unwrap();
+            let (lb, opt, all) = crate::fleet::with_setting(&p, &fleet, BoundAndOptimum).unwrap();
+            if let (true, Some(opt)) = (all, opt) {
+                prop_assert!(lb <= opt * (1.0 + 1e-9), "bound {lb} above the optimum {opt}");
             }
         }
     }

@@ -285,6 +285,8 @@ pub(crate) struct Setting<'a, M: Metric> {
     pub free: Vec<bool>,
     /// Per agent, the base node its route really starts at (before any locked prefix).
     pub origin: Vec<usize>,
+    /// Per agent, whether it takes part (`available`).
+    pub available: Vec<bool>,
 }
 
 impl<'a, M: Metric> Setting<'a, M> {
@@ -329,6 +331,7 @@ impl<'a, M: Metric> Setting<'a, M> {
             prefix: locks.prefix,
             free: locks.free,
             origin: locks.origin,
+            available: locks.available,
         }
     }
 
@@ -432,6 +435,7 @@ pub(crate) struct Locks {
     pub prefix: Vec<Vec<u32>>,
     pub free: Vec<bool>,
     pub origin: Vec<usize>,
+    pub available: Vec<bool>,
 }
 
 impl Locks {
@@ -440,6 +444,7 @@ impl Locks {
             prefix: vec![Vec::new(); k],
             free: vec![true; n],
             origin: (0..k).collect(),
+            available: vec![true; k],
         }
     }
 }
@@ -465,6 +470,7 @@ fn layout(problem: &Problem, fleet: &Fleet) -> Layout {
     let mut locks = Locks::none(k, problem.tasks().len());
     for (g, a) in fleet.agents.iter().enumerate() {
         if !a.available {
+            locks.available[g] = false;
             start.push(g);
             end.push(Some(g));
             continue;

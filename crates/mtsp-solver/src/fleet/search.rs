@@ -721,7 +721,11 @@ fn finish<M: Metric>(
                 .iter()
                 .enumerate()
                 .map(|(g, r)| {
-                    let nodes: Vec<u32> = r.iter().map(|&t| (k + t) as u32).collect();
+                    // An agent out keeps nothing: its tasks are unrouted in the start.
+                    let nodes: Vec<u32> = match s.available[g] {
+                        true => r.iter().map(|&t| (k + t) as u32).collect(),
+                        false => Vec::new(),
+                    };
                     s.route(g, &nodes)
                 })
                 .collect();

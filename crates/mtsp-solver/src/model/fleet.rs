@@ -13,17 +13,24 @@ impl Fleet {
         })
     }
 
-    /// Returns true if the only field set is some agent's `route`: a warm start of a problem
-    /// that is otherwise today's, which the main pipeline solves (the fleet search is not
-    /// needed, and the results keep today's form).
-    pub fn only_routes(&self) -> bool {
+    /// Returns true if the only fields set are agents' `route` and `available`: a warm start
+    /// of a problem that is otherwise today's, over the agents still available, which the main
+    /// pipeline solves (the fleet search is not needed, and the results keep today's form).
+    pub fn is_plain(&self) -> bool {
         self.agents.iter().all(|a| {
             a.locked == 0
                 && AgentSpec {
                     route: None,
+                    available: true,
                     ..a.clone()
                 } == AgentSpec::default()
         }) && self.tasks.iter().all(|t| *t == TaskSpec::default())
+    }
+
+    /// Returns true if the fleet search must solve this problem: some field beyond warm routes
+    /// and agents out is set, or no agent is left (the search then leaves every task out).
+    pub fn needs_search(&self) -> bool {
+        !self.is_plain() || self.agents.iter().all(|a| !a.available)
     }
 
     /// Returns true if some agent has a `route`: the search starts from those routes.
@@ -166,7 +173,7 @@ impl Fleet {
                 }
             }
         }
-        if matches!(distance, Distance::Obstacles(_)) && errors.is_empty() && !self.only_routes() {
+        if matches!(distance, Distance::Obstacles(_)) && errors.is_empty() && !self.is_plain() {
             errors.push(FieldError::new(
                 FieldPath::new().key("distance").key("type"),
                 "the fleet fields (speed, service, limits, skills, locks, pins, availability) \

@@ -586,7 +586,7 @@ mod tests {
         )
         .unwrap();
         let warm = p.warm_started(vec![vec![1], vec![0]]).unwrap();
-        assert!(warm.fleet().unwrap().only_routes());
+        assert!(warm.fleet().unwrap().is_plain());
         assert_eq!(warm.fleet().unwrap().warm_routes(), [vec![1], vec![0]]);
         let err = p.warm_started(vec![vec![1], vec![1]]).unwrap_err();
         assert_eq!(err.errors[0].path.pointer(), "/agents/1/route/0");
