@@ -286,10 +286,9 @@ mod tests {
             let tasks: Vec<Task> = (0..n).map(|i| Task { id: format!("t{i}"), location: pts[k + i] }).collect();
             let mut fleet = build(&spec.0[..k], &spec.1[..n], k);
             // Agent g's route: every k-th task from g; its first `locked[g]` stay.
-            for g in 0..k {
+            for (g, (a, &l)) in fleet.agents.iter_mut().zip(&locked).enumerate() {
                 let route: Vec<usize> = (g..n).step_by(k).collect();
-                let a = &mut fleet.agents[g];
-                a.locked = locked[g].min(route.len());
+                a.locked = l.min(route.len());
                 a.route = Some(route);
             }
             for (i, t) in fleet.tasks.iter_mut().enumerate() {
