@@ -184,6 +184,11 @@ pub(crate) fn run(
             })
             .collect();
         solution.warm_start = Some(Costs::of(&routes, n));
+        if !matches!(space, Space::Abstract) {
+            // Coordinates say which agents are interchangeable (one depot point, one metric).
+            warm::relabel(&points[..k], &mut solution.routes, &given, n);
+            solution.total_cost = solution.routes.iter().map(|r| r.cost).sum();
+        }
         solution.changes = Some(Changes::between(&given, &solution.routes, n));
     }
     solution

@@ -1,8 +1,11 @@
 //! A warm start for the main pipeline: the caller's routes as the first plan, with the tasks
 //! in no route inserted where they lengthen a route least.
 
+use std::collections::HashMap;
+
 use crate::metric::neighbors::Candidates;
 use crate::metric::Metric;
+use crate::model::solution::Route;
 use crate::tour::{at, tour_cost};
 
 /// Tours shorter than this are scanned whole for an insertion; longer ones only next to the
@@ -86,4 +89,114 @@ pub fn build(
         costs[g] = tour_cost(m, g, &tours[g]);
     }
     (tours, costs)
+}
+
+/// Gives each route of a warm-started plan to the agent, among those at the same depot, whose
+/// starting route shares most tasks with it. Agents at one depot of a plain problem are
+/// interchangeable, so this changes no cost, but the search (a giant-tour re-cut, a route
+/// exchange) may have swapped whole routes between them, and a dispatcher would read each swap
+/// as every task of both routes changing hands. Greedy on the overlap counts, ties by index.
+pub fn relabel(depots: &[[f64; 2]], routes: &mut [Route], start: &[Vec<usize>], n: usize) {
+    let k = routes.len();
+    let mut before = vec![usize::MAX; n];
+    for (g, r) in start.iter().enumerate() {
+        for &t in r.iter().filter(|&&t| t < n) {
+            before[t] = g;
+        }
+    }
+    let mut groups: HashMap<[u64; 2], Vec<usize>> = HashMap::new();
+    for (g, d) in depots.iter().enumerate().take(k) {
+        groups
+            .entry([d[0].to_bits(), d[1].to_bits()])
+            .or_default()
+            .push(g);
+    }
+    let mut owner: Vec<usize> = (0..k).collect();
+    for members in groups.values().filter(|m| m.len() > 1) {
+        let mut overlap: HashMap<(usize, usize), usize> = HashMap::new();
+        for &r in members {
+            for &t in &routes[r].tasks {
+                let a = before[t];
+                if a != usize::MAX && depots[a] == depots[r] {
+                    *overlap.entry((r, a)).or_default() += 1;
+                }
+            }
+        }
+        let mut pairs: Vec<((usize, usize), usize)> = overlap.into_iter().collect();
+        pairs.sort_unstable_by(|x, y| y.1.cmp(&x.1).then(x.0.cmp(&y.0)));
+        let mut route_done = vec![false; k];
+        let mut agent_done = vec![false; k];
+        for ((r, a), _) in pairs {
+            if !route_done[r] && !agent_done[a] {
+                owner[r] = a;
+                route_done[r] = true;
+                agent_done[a] = true;
+            }
+        }
+        let mut free = members.iter().copied().filter(|&a| !agent_done[a]);
+        for &r in members.iter().filter(|&&r| !route_done[r]) {
+            owner[r] = free.next().expect("as many agents as routes in a group");
+        }
+    }
+    let mut taken: Vec<Option<Route>> = routes
+        .iter_mut()
+        .map(|r| {
+            Some(std::mem::replace(
+                r,
+                Route {
+                    agent: 0,
+                    tasks: Vec::new(),
+                    cost: 0.0,
+                    path: Vec::new(),
+                    detail: None,
+                },
+            ))
+        })
+        .collect();
+    for r in 0..k {
+        let mut route = taken[r].take().expect("each route once");
+        route.agent = owner[r];
+        routes[owner[r]] = route;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn route(agent: usize, tasks: Vec<usize>, cost: f64) -> Route {
+        Route {
+            agent,
+            tasks,
+            cost,
+            path: Vec::new(),
+            detail: None,
+        }
+    }
+
+    #[test]
+    fn swapped_routes_of_one_depot_go_back_to_their_agents_and_others_stay() {
+        // Agents 0 and 1 share a depot, agent 2 is elsewhere.
+        let depots = [[0.0, 0.0], [0.0, 0.0], [5.0, 5.0]];
+        let start = vec![vec![0, 1], vec![2, 3], vec![4]];
+        let mut routes = vec![
+            route(0, vec![3, 2], 7.0),
+            route(1, vec![0, 1, 5], 9.0),
+            route(2, vec![4], 1.0),
+        ];
+        relabel(&depots, &mut routes, &start, 6);
+        assert_eq!(routes[0].tasks, [0, 1, 5]);
+        assert_eq!(routes[0].cost, 9.0);
+        assert_eq!(routes[1].tasks, [3, 2]);
+        assert_eq!(routes[2].tasks, [4]);
+        assert!(routes.iter().enumerate().all(|(g, r)| r.agent == g));
+        // Another depot's agent is never swapped in, even with more overlap.
+        let mut routes = vec![
+            route(0, vec![4], 1.0),
+            route(1, vec![], 0.0),
+            route(2, vec![0, 1, 2, 3], 9.0),
+        ];
+        relabel(&depots, &mut routes, &start, 6);
+        assert_eq!(routes[2].tasks, [0, 1, 2, 3]);
+    }
 }
