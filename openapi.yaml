@@ -776,8 +776,8 @@ components:
         Every field after `depot` is a fleet field: optional, and when no agent or task has one
         the problem is solved exactly as without them (route cost = length). With any of them a
         route's cost is its duration: distance / speed + Σ service × service_factor. Only the
-        `fast` algorithm takes fleet fields (`paper` answers 422 at `/options/algorithm`), and
-        obstacle distances take none yet (422).
+        `fast` algorithm takes fleet fields (`paper` answers 422 at `/options/algorithm`);
+        obstacle distances take them all (a start or end inside a polygon is a 422).
       example: {"id": "uav-1", "depot": [0, 0], "start": [4, 1], "end": "open", "speed": 15,
                 "service_factor": 0.5, "max_tasks": 12, "max_distance": 18000,
                 "max_duration": 1500, "skills": ["camera"]}

@@ -3,6 +3,7 @@
 
 use std::fmt;
 
+use crate::metric::obstacles::Obstacles;
 use crate::metric::Distance;
 use crate::model::problem::{End, Fleet, Place, Problem};
 use crate::model::solution::{Route, Solution};
@@ -110,7 +111,8 @@ pub enum Fault {
     IdlePath {
         route: usize,
     },
-    /// Obstacle problems: the waypoints do not start and end at the depot.
+    /// Obstacle problems: the waypoints do not start at the agent's start (its depot unless
+    /// set) or do not end at its end (its depot unless set, the last stop on an open end).
     PathEnds {
         route: usize,
     },
@@ -206,7 +208,7 @@ impl fmt::Display for Fault {
             Fault::IdlePath { route } => write!(f, "route {route}: an idle agent has a path"),
             Fault::PathEnds { route } => write!(
                 f,
-                "route {route}: the path does not start and end at the depot"
+                "route {route}: the path does not start at the agent's start and end at its end"
             ),
             Fault::MissedStop { route, stop } => write!(
                 f,
@@ -261,29 +263,28 @@ pub fn check(problem: &Problem, solution: &Solution) -> Vec<Fault> {
         if !ok {
             continue;
         }
-        let cost = match problem.distance() {
-            Distance::Obstacles(o) => {
-                let polygons: Vec<&[[f64; 2]]> =
-                    o.polygons().iter().map(|p| &p.vertices[..]).collect();
-                faults.extend(path_faults(
-                    problem,
-                    &polygons,
-                    ri,
-                    route.agent,
-                    &route.tasks,
-                    &route.path,
-                ));
-                route.path.windows(2).map(|w| segment(w[0], w[1])).sum()
+        // A warm start alone is solved as today's problem and measured as one.
+        let cost = match (
+            problem.distance(),
+            problem.fleet().filter(|f| !f.only_routes()),
+        ) {
+            (_, Some(fleet)) => {
+                let (cost, found) = fleet_faults(problem, fleet, ri, route);
+                faults.extend(found);
+                cost
             }
-            // A warm start alone is solved as today's problem and measured as one.
-            _ => match problem.fleet().filter(|f| !f.only_routes()) {
-                Some(fleet) => {
-                    let (cost, found) = fleet_faults(problem, fleet, ri, route);
-                    faults.extend(found);
-                    cost
-                }
-                None => closed_walk_length(problem, route.agent, &route.tasks),
-            },
+            (Distance::Obstacles(o), None) => {
+                let depot = problem.agents()[route.agent].depot;
+                let stops: Vec<[f64; 2]> = route
+                    .tasks
+                    .iter()
+                    .map(|&t| problem.tasks()[t].location)
+                    .collect();
+                let (found, _) = path_faults(o, ri, depot, Some(depot), &stops, &route.path);
+                faults.extend(found);
+                length(&route.path)
+            }
+            (_, None) => closed_walk_length(problem, route.agent, &route.tasks),
         };
         faults.extend(cost_fault(Cost::Route(ri), route.cost, cost));
         max = max.max(cost);
@@ -400,10 +401,51 @@ fn fleet_faults(problem: &Problem, fleet: &Fleet, ri: usize, route: &Route) -> (
         End::Open => None,
         End::At(p) => Some(place(p)),
     };
+    // Each leg's distance: start → first task, …, last task → end (0 when there is none).
+    let legs: Vec<f64> = match problem.distance() {
+        // The path's own lengths between the stops: what the agent flies.
+        Distance::Obstacles(o) => {
+            let point = |s: Spot| match s {
+                Spot::Point(p) => p,
+                Spot::Row(_) => [f64::NAN; 2],
+            };
+            let stops: Vec<[f64; 2]> = route.tasks.iter().map(|&t| point(node(k + t))).collect();
+            // An unavailable agent goes nowhere.
+            let end = end.filter(|_| spec.available).map(point);
+            let (found, reach) = path_faults(o, ri, point(start), end, &stops, &route.path);
+            faults.extend(found);
+            let mut at = 0.0;
+            let mut legs: Vec<f64> = reach
+                .iter()
+                .map(|&r| {
+                    let leg = r - at;
+                    at = r;
+                    leg
+                })
+                .collect();
+            legs.push(length(&route.path) - at);
+            legs
+        }
+        _ => {
+            let mut legs = Vec::with_capacity(route.tasks.len() + 1);
+            let mut at = start;
+            for &t in &route.tasks {
+                let here = node(k + t);
+                legs.push(hop(at, here));
+                at = here;
+            }
+            legs.push(match end {
+                Some(e) if !route.tasks.is_empty() => hop(at, e),
+                // An unavailable agent is out of the operation: its empty route costs nothing.
+                Some(e) if e != start && spec.available => hop(start, e),
+                _ => 0.0,
+            });
+            legs
+        }
+    };
     let mut distance = 0.0;
     let mut time = 0.0;
     let mut service = 0.0;
-    let mut at = start;
     let schedule = route
         .detail
         .as_ref()
@@ -437,8 +479,7 @@ fn fleet_faults(problem: &Problem, fleet: &Fleet, ri: usize, route: &Route) -> (
         {
             faults.push(Fault::NotEligible { route: ri, task: t });
         }
-        let here = node(k + t);
-        let leg = hop(at, here);
+        let leg = legs[i];
         distance += leg;
         time += leg / spec.speed;
         let arrival = time;
@@ -450,14 +491,8 @@ fn fleet_faults(problem: &Problem, fleet: &Fleet, ri: usize, route: &Route) -> (
                 faults.push(Fault::Schedule { route: ri, stop: i });
             }
         }
-        at = here;
     }
-    match end {
-        Some(e) if !route.tasks.is_empty() => distance += hop(at, e),
-        // An unavailable agent is out of the operation: its empty route costs nothing.
-        Some(e) if e != start && spec.available => distance += hop(start, e),
-        _ => {}
-    }
+    distance += legs[route.tasks.len()];
     let travel = distance / spec.speed;
     let cost = travel + service;
     match &route.detail {
@@ -524,37 +559,43 @@ fn great_circle(a: [f64; 2], b: [f64; 2]) -> f64 {
     2.0 * R * h.min(1.0).sqrt().asin()
 }
 
-/// What is wrong with an obstacle route's path: it must start and end at the depot, pass
-/// through the tasks in order, and keep out of every polygon's interior.
+/// What is wrong with an obstacle route's path: it must begin at `start`, pass through the
+/// `stops` in order, finish at `end` (at the last stop when `None`), and keep out of every
+/// polygon's interior; a route with no stop whose end is its start, or that has no end, has no
+/// path at all. Also the path's length up to each stop (NaN for a stop it misses).
 fn path_faults(
-    problem: &Problem,
-    polygons: &[&[[f64; 2]]],
+    o: &Obstacles,
     route: usize,
-    agent: usize,
-    tasks: &[usize],
+    start: [f64; 2],
+    end: Option<[f64; 2]>,
+    stops: &[[f64; 2]],
     path: &[[f64; 2]],
-) -> Vec<Fault> {
-    if tasks.is_empty() {
+) -> (Vec<Fault>, Vec<f64>) {
+    let mut reach = vec![f64::NAN; stops.len()];
+    if stops.is_empty() && end.is_none_or(|e| e == start) {
         return match path.is_empty() {
-            true => Vec::new(),
-            false => vec![Fault::IdlePath { route }],
+            true => (Vec::new(), reach),
+            false => (vec![Fault::IdlePath { route }], reach),
         };
     }
-    let depot = problem.agents()[agent].depot;
     let mut faults = Vec::new();
-    if path.first() != Some(&depot) || path.last() != Some(&depot) {
+    let finish = end.or(stops.last().copied());
+    if path.first() != Some(&start) || path.last() != finish.as_ref() {
         faults.push(Fault::PathEnds { route });
     }
-    let mut stops = tasks.iter().map(|&t| problem.tasks()[t].location);
-    let mut want = stops.next();
-    for &w in path.iter().skip(1) {
-        if Some(w) == want {
-            want = stops.next();
+    let mut next = 0;
+    let mut walked = 0.0;
+    for w in path.windows(2) {
+        walked += segment(w[0], w[1]);
+        if stops.get(next) == Some(&w[1]) {
+            reach[next] = walked;
+            next += 1;
         }
     }
-    if let Some(stop) = want {
+    if let Some(&stop) = stops.get(next) {
         faults.push(Fault::MissedStop { route, stop });
     }
+    let polygons: Vec<&[[f64; 2]]> = o.polygons().iter().map(|p| &p.vertices[..]).collect();
     for w in path.windows(2) {
         if let Some(j) = polygons.iter().position(|poly| enters(poly, w[0], w[1])) {
             faults.push(Fault::Crosses {
@@ -565,7 +606,7 @@ fn path_faults(
             });
         }
     }
-    faults
+    (faults, reach)
 }
 
 /// Whether the segment `p`–`q` passes through the interior of `poly`: cut it wherever it meets
@@ -642,6 +683,11 @@ fn boundary_distance(poly: &[[f64; 2]], x: [f64; 2]) -> f64 {
 
 fn segment(a: [f64; 2], b: [f64; 2]) -> f64 {
     (a[0] - b[0]).hypot(a[1] - b[1])
+}
+
+/// The length of a path of waypoints.
+fn length(path: &[[f64; 2]]) -> f64 {
+    path.windows(2).map(|w| segment(w[0], w[1])).sum()
 }
 
 /// Whether two lengths agree to the tolerance; never for a non-finite one, since the relative

@@ -7,7 +7,7 @@
 
 use std::time::Instant;
 
-use crate::fleet::{with_setting, OnSetting, Setting};
+use crate::fleet::{with_setting, Geometry, OnSetting, Setting};
 use crate::metric::{Distance, Metric};
 use crate::model::problem::{Fleet, Problem};
 use crate::model::solution::{Evaluation, Route, Solution, Violation, ViolationCode};
@@ -28,8 +28,13 @@ pub fn evaluate(problem: &Problem, plan: &[Vec<usize>]) -> Evaluation {
                 .unwrap_or_default()
         })
         .collect();
+    let today = problem.fleet().is_none_or(|f| f.only_routes());
     let routes = match problem.distance() {
-        Distance::Obstacles(o) => crate::metric::obstacles::solve::measure(o, problem, &plan),
+        // Without fleet fields an obstacle route is a closed walk costing its length, as the
+        // main pipeline measures it.
+        Distance::Obstacles(o) if today => {
+            crate::metric::obstacles::solve::measure(o, problem, &plan)
+        }
         _ => {
             let mut fleet = problem.fleet().cloned().unwrap_or_else(|| Fleet {
                 agents: vec![Default::default(); k],
@@ -39,8 +44,7 @@ pub fn evaluate(problem: &Problem, plan: &[Vec<usize>]) -> Evaluation {
                 a.route = None;
                 a.locked = 0;
             }
-            let mut routes = with_setting(problem, &fleet, Measure(&plan))
-                .expect("obstacles are measured above");
+            let mut routes = with_setting(problem, &fleet, Measure(&plan));
             if problem.fleet().is_none() {
                 for r in &mut routes {
                     r.detail = None;
@@ -75,15 +79,18 @@ struct Measure<'p>(&'p [Vec<usize>]);
 impl OnSetting for Measure<'_> {
     type Out = Vec<Route>;
 
-    fn run<M: Metric>(self, s: &Setting<M>, _: Option<&[[f64; 2]]>) -> Vec<Route> {
-        self.0
+    fn run<M: Metric>(self, s: &Setting<M>, geometry: Geometry) -> Vec<Route> {
+        let mut routes: Vec<Route> = self
+            .0
             .iter()
             .enumerate()
             .map(|(g, r)| {
                 let nodes: Vec<u32> = r.iter().map(|&t| (s.k + t) as u32).collect();
                 s.route(g, &nodes)
             })
-            .collect()
+            .collect();
+        s.trace(&mut routes, geometry);
+        routes
     }
 }
 

@@ -1,7 +1,8 @@
 //! Whole solves of random heterogeneous fleets: every new field (starts, ends, open routes,
 //! speeds, service times and factors, limits, skills, allowed agents) over every distance kind
-//! (plane, sphere, metric and non-metric asymmetric matrices), one agent or several, both
-//! algorithms: the checker accepts every plan, nothing panics, and the run is deterministic.
+//! (plane, sphere, metric and non-metric asymmetric matrices, shortest paths among polygons by
+//! both methods), one agent or several, both algorithms: the checker accepts every plan, nothing
+//! panics, and the run is deterministic.
 
 use std::sync::Arc;
 
@@ -9,8 +10,9 @@ use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use mtsp_solver::metric::obstacles::Obstacles;
 use mtsp_solver::{check, evaluate, solve, stranded, unservable, Agent, AgentSpec, Algorithm};
-use mtsp_solver::{Distance, End};
+use mtsp_solver::{Distance, End, Fault};
 use mtsp_solver::{Fleet, Matrix, Options, Place, Problem, ReasonCode, Silent, StopSignal};
 use mtsp_solver::{Task, TaskSpec, UnassignedPolicy};
 
@@ -20,6 +22,41 @@ enum Kind {
     Sphere,
     Metric,
     Hostile,
+    /// Shortest paths around `POLYGONS`, exact (even seeds) or on a grid (odd seeds).
+    Obstacles,
+}
+
+/// The obstacles of `Kind::Obstacles`: a rectangle and a triangle, apart, so free space is
+/// connected.
+const POLYGONS: [&[[f64; 2]]; 2] = [
+    &[[20.0, 20.0], [40.0, 20.0], [40.0, 70.0], [20.0, 70.0]],
+    &[[55.0, 10.0], [90.0, 30.0], [65.0, 55.0]],
+];
+
+/// Whether `p` lies inside or on one of `POLYGONS` (their edges and vertices too): random
+/// points are drawn again until they are outside, so every node is in free space.
+fn blocked(p: [f64; 2]) -> bool {
+    POLYGONS.iter().any(|poly| {
+        let m = poly.len();
+        let mut inside = false;
+        for i in 0..m {
+            let (a, b) = (poly[i], poly[(i + 1) % m]);
+            if (a[1] > p[1]) != (b[1] > p[1])
+                && p[0] < a[0] + (p[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1])
+            {
+                inside = !inside;
+            }
+        }
+        // A margin keeps points off the boundary, where "inside" is a matter of rounding.
+        let near = (0..m).any(|i| {
+            let (a, b) = (poly[i], poly[(i + 1) % m]);
+            let e = [b[0] - a[0], b[1] - a[1]];
+            let t = (((p[0] - a[0]) * e[0] + (p[1] - a[1]) * e[1]) / (e[0] * e[0] + e[1] * e[1]))
+                .clamp(0.0, 1.0);
+            (p[0] - a[0] - t * e[0]).hypot(p[1] - a[1] - t * e[1]) < 1e-6
+        });
+        inside || near
+    })
 }
 
 /// A random fleet problem from `seed`: `k` agents, `n` tasks, distances of `kind`.
@@ -29,6 +66,12 @@ fn problem(seed: u64, k: usize, n: usize, kind: Kind, replan: bool) -> Problem {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let point = |rng: &mut ChaCha8Rng| match kind {
         Kind::Sphere => [rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)],
+        Kind::Obstacles => loop {
+            let p = [rng.random_range(0.0..100.0), rng.random_range(0.0..100.0)];
+            if !blocked(p) {
+                break p;
+            }
+        },
         _ => [rng.random_range(0.0..100.0), rng.random_range(0.0..100.0)],
     };
     let agents: Vec<Agent> = (0..k)
@@ -106,6 +149,7 @@ fn problem(seed: u64, k: usize, n: usize, kind: Kind, replan: bool) -> Problem {
     let distance = match kind {
         Kind::Plane => Distance::Euclidean,
         Kind::Sphere => Distance::Geographic,
+        Kind::Obstacles => obstacles((seed % 2 == 1).then_some(2.5)),
         Kind::Metric | Kind::Hostile => {
             let all: Vec<[f64; 2]> = agents
                 .iter()
@@ -139,6 +183,11 @@ fn problem(seed: u64, k: usize, n: usize, kind: Kind, replan: bool) -> Problem {
         add_replanning(&mut fleet, &mut rng);
     }
     Problem::with_fleet(agents, tasks, distance, Some(fleet)).expect("a valid fleet problem")
+}
+
+fn obstacles(resolution: Option<f64>) -> Distance {
+    let polygons = POLYGONS.iter().map(|p| p.to_vec()).collect();
+    Distance::Obstacles(Arc::new(Obstacles::new(polygons, resolution).unwrap()))
 }
 
 /// Random re-planning fields that validation accepts: routes over a random subset of the
@@ -208,7 +257,9 @@ proptest! {
         seed in 0u64..1_000_000,
         k in 1usize..5,
         n in 1usize..30,
-        kind in prop::sample::select(vec![Kind::Plane, Kind::Sphere, Kind::Metric, Kind::Hostile]),
+        kind in prop::sample::select(vec![
+            Kind::Plane, Kind::Sphere, Kind::Metric, Kind::Hostile, Kind::Obstacles,
+        ]),
         paper in any::<bool>(),
         budget in 0u8..3,
         replan in any::<bool>(),
@@ -223,6 +274,13 @@ proptest! {
         let faults = check(&p, &s);
         prop_assert!(faults.is_empty(), "{kind:?} k={k} n={n}: {faults:?}");
         prop_assert_eq!(s.routes.len(), k);
+        if matches!(kind, Kind::Obstacles) {
+            // Every agent that moves has waypoints; one that stays has none.
+            for r in &s.routes {
+                let moves = r.detail.as_ref().is_some_and(|d| d.distance > 0.0);
+                prop_assert_eq!(moves, !r.path.is_empty(), "{:?}", r);
+            }
+        }
         // Every task left out says why; a task provably unservable is never `no_room`.
         let refused = unservable(&p);
         for u in &s.unassigned {
@@ -540,4 +598,188 @@ fn the_checker_catches_broken_limits_skills_schedules_and_splits() {
             .any(|f| matches!(f, mtsp_solver::Fault::Served { task: 1, times: 0 })),
         "{faults:?}"
     );
+}
+
+/// One agent at the origin with a task behind the rectangle of `POLYGONS`, and `spec`.
+fn behind_the_wall(spec: AgentSpec) -> Result<Problem, Vec<String>> {
+    let agents = vec![Agent {
+        id: "a".into(),
+        depot: [10.0, 45.0],
+    }];
+    let tasks = vec![Task {
+        id: "t".into(),
+        location: [50.0, 45.0],
+    }];
+    let fleet = Fleet {
+        agents: vec![spec],
+        tasks: vec![TaskSpec::default()],
+    };
+    Problem::with_fleet(agents, tasks, obstacles(None), Some(fleet))
+        .map_err(|e| e.errors.iter().map(|f| f.to_string()).collect())
+}
+
+#[test]
+fn starts_and_ends_inside_a_polygon_are_refused_like_depots() {
+    let wall = Place::Point([30.0, 30.0]);
+    let start = behind_the_wall(AgentSpec {
+        start: Some(wall),
+        ..AgentSpec::default()
+    });
+    let inside = "inside the obstacle /distance/polygons/0";
+    assert_eq!(start.unwrap_err(), [format!("agents[0].start: {inside}")]);
+    let end = behind_the_wall(AgentSpec {
+        end: End::At(wall),
+        speed: 2.0,
+        ..AgentSpec::default()
+    });
+    assert_eq!(end.unwrap_err(), [format!("agents[0].end: {inside}")]);
+    // Outside, every fleet field is taken.
+    let fine = behind_the_wall(AgentSpec {
+        start: Some(Place::Point([10.0, 10.0])),
+        end: End::Open,
+        speed: 2.0,
+        max_distance: Some(500.0),
+        ..AgentSpec::default()
+    });
+    assert!(fine.is_ok(), "{fine:?}");
+}
+
+#[test]
+fn a_fleet_obstacle_route_flies_around_the_wall_and_the_checker_catches_a_shortcut() {
+    let start = [10.0, 10.0];
+    let p = behind_the_wall(AgentSpec {
+        start: Some(Place::Point(start)),
+        end: End::At(Place::Point([60.0, 80.0])),
+        speed: 2.0,
+        ..AgentSpec::default()
+    })
+    .unwrap();
+    let s = solve(&p, &Options::default(), &mut Silent, &StopSignal::new());
+    assert_eq!(check(&p, &s), Vec::<Fault>::new());
+    let route = &s.routes[0];
+    assert_eq!(route.path.first(), Some(&start));
+    assert_eq!(route.path.last(), Some(&[60.0, 80.0]));
+    assert!(route.path.contains(&[50.0, 45.0]));
+    let walked: f64 = route
+        .path
+        .windows(2)
+        .map(|w| (w[0][0] - w[1][0]).hypot(w[0][1] - w[1][1]))
+        .sum();
+    let detail = route.detail.as_ref().unwrap();
+    assert!((detail.distance - walked).abs() < 1e-9, "{route:?}");
+    assert!((route.cost - walked / 2.0).abs() < 1e-9);
+    // Straight through the rectangle, costs recomputed to match: only the crossing is wrong.
+    let mut bad = s.clone();
+    let line = [start, [50.0, 45.0], [60.0, 80.0]];
+    let d = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).hypot(a[1] - b[1]);
+    let (first, second) = (d(line[0], line[1]), d(line[1], line[2]));
+    let r = &mut bad.routes[0];
+    r.path = line.to_vec();
+    let detail = r.detail.as_mut().unwrap();
+    detail.distance = first + second;
+    detail.travel_time = detail.distance / 2.0;
+    detail.schedule[0].arrival = first / 2.0;
+    detail.schedule[0].departure = first / 2.0;
+    r.cost = detail.travel_time;
+    bad.max_cost = r.cost;
+    bad.total_cost = r.cost;
+    let faults = check(&p, &bad);
+    assert!(
+        matches!(
+            faults[..],
+            [Fault::Crosses {
+                route: 0,
+                obstacle: 0,
+                ..
+            }]
+        ),
+        "{faults:?}"
+    );
+    // The path must end at the agent's end, not its depot.
+    let mut bad = s.clone();
+    bad.routes[0].path.push([10.0, 45.0]);
+    assert!(check(&p, &bad).contains(&Fault::PathEnds { route: 0 }));
+}
+
+#[test]
+fn open_and_idle_fleet_obstacle_routes_have_the_paths_they_fly() {
+    // Agent 0 serves the task and ends there (open); agent 1 is idle but must land elsewhere;
+    // agent 2 is idle at home; agent 3 is unavailable.
+    let agents: Vec<Agent> = [[10.0, 45.0], [10.0, 80.0], [5.0, 5.0], [95.0, 95.0]]
+        .into_iter()
+        .enumerate()
+        .map(|(g, depot)| Agent {
+            id: format!("a{g}"),
+            depot,
+        })
+        .collect();
+    let tasks = vec![Task {
+        id: "t".into(),
+        location: [50.0, 45.0],
+    }];
+    let fleet = Fleet {
+        agents: vec![
+            AgentSpec {
+                end: End::Open,
+                ..AgentSpec::default()
+            },
+            AgentSpec {
+                end: End::At(Place::Point([30.0, 10.0])),
+                ..AgentSpec::default()
+            },
+            AgentSpec::default(),
+            AgentSpec {
+                available: false,
+                ..AgentSpec::default()
+            },
+        ],
+        tasks: vec![TaskSpec {
+            agent: Some(0),
+            ..TaskSpec::default()
+        }],
+    };
+    let p = Problem::with_fleet(agents, tasks, obstacles(Some(1.0)), Some(fleet)).unwrap();
+    let s = solve(&p, &Options::default(), &mut Silent, &StopSignal::new());
+    assert_eq!(check(&p, &s), Vec::<Fault>::new());
+    assert_eq!(s.routes[0].path.first(), Some(&[10.0, 45.0]));
+    assert_eq!(s.routes[0].path.last(), Some(&[50.0, 45.0]));
+    assert_eq!(s.routes[1].path.first(), Some(&[10.0, 80.0]));
+    assert_eq!(s.routes[1].path.last(), Some(&[30.0, 10.0]));
+    assert!(s.routes[1].path.len() > 2, "around the rectangle");
+    assert!(s.routes[2].path.is_empty() && s.routes[3].path.is_empty());
+    // An open route with a way home, or an idle one without its landing, is wrong.
+    let mut bad = s.clone();
+    bad.routes[0].path.push([10.0, 45.0]);
+    assert!(check(&p, &bad).contains(&Fault::PathEnds { route: 0 }));
+    let mut bad = s.clone();
+    bad.routes[1].path.clear();
+    assert!(check(&p, &bad).contains(&Fault::PathEnds { route: 1 }));
+    // Evaluating the solver's plan measures it the same way.
+    let plan: Vec<Vec<usize>> = s.routes.iter().map(|r| r.tasks.clone()).collect();
+    let e = evaluate(&p, &plan);
+    assert!(e.violations.is_empty(), "{:?}", e.violations);
+    assert_eq!(check(&p, &e.solution), Vec::<Fault>::new());
+}
+
+#[test]
+fn a_stop_during_a_fleet_obstacle_table_still_returns_a_valid_plan() {
+    for seed in [7, 8] {
+        let p = problem(seed, 3, 20, Kind::Obstacles, true);
+        let mut phases = Vec::new();
+        let mut observer = |pr: &mtsp_solver::Progress| {
+            phases.push(pr.phase);
+            mtsp_solver::Control::Stop
+        };
+        let s = solve(&p, &Options::default(), &mut observer, &StopSignal::new());
+        assert_eq!(s.stop_reason, mtsp_solver::StopReason::Cancelled);
+        assert!(phases.iter().all(|&f| f == mtsp_solver::Phase::Distances));
+        assert_eq!(check(&p, &s), Vec::<Fault>::new());
+        // Only the locked tasks are served; every other task is left out.
+        let fleet = p.fleet().unwrap();
+        for (r, a) in s.routes.iter().zip(&fleet.agents) {
+            assert_eq!(r.tasks, a.locked_prefix());
+        }
+        let locked: usize = fleet.agents.iter().map(|a| a.locked_prefix().len()).sum();
+        assert_eq!(s.unassigned.len(), 20 - locked);
+    }
 }

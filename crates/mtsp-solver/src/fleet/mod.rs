@@ -18,11 +18,13 @@ mod search;
 
 use std::sync::Arc;
 
-use crate::metric::{Euclid, Geographic, Metric, UserMatrix};
+use crate::metric::obstacles::Paths;
+use crate::metric::{Euclid, Geographic, Metric, Table, UserMatrix};
 use crate::model::problem::{End, FieldError, FieldPath, Fleet, Place, Problem};
-use crate::model::solution::{Reason, ReasonCode, Route, RouteDetail, Solution, Stop};
+use crate::model::solution::{Reason, ReasonCode, Route, RouteDetail, Solution, Stop, Unassigned};
 use crate::options::Options;
 use crate::progress::control::RunControl;
+use crate::progress::StopReason;
 use crate::Distance;
 
 /// A metric over the solver's nodes (depots, then tasks) whose agent nodes stand for each
@@ -408,6 +410,41 @@ impl<'a, M: Metric> Setting<'a, M> {
         }
     }
 
+    /// The base nodes agent `g`'s route through task nodes `tasks` (its whole route) passes:
+    /// its start, the tasks, then its end unless open; with no task, start → end if the idle
+    /// leg has a length, else none (an unavailable agent, an open end, one place).
+    fn walk(&self, g: usize, tasks: &[u32]) -> Vec<usize> {
+        let end = self.ends.end[g];
+        if tasks.is_empty() {
+            return match end {
+                Some(e) if self.ends.idle(g) > 0.0 => vec![self.origin[g], e],
+                _ => Vec::new(),
+            };
+        }
+        let mut w = vec![self.origin[g]];
+        w.extend(tasks.iter().map(|&t| t as usize));
+        w.extend(end);
+        w
+    }
+
+    /// On an obstacle problem, gives each of `routes` the waypoints of its walk among the
+    /// obstacles, found by the searches behind the distances it was measured with.
+    pub fn trace(&self, routes: &mut [Route], geometry: Geometry) {
+        let Some(paths) = geometry.paths() else {
+            return;
+        };
+        let walks: Vec<Vec<usize>> = routes
+            .iter()
+            .map(|r| {
+                let tasks: Vec<u32> = r.tasks.iter().map(|&t| (self.k + t) as u32).collect();
+                self.walk(r.agent, &tasks)
+            })
+            .collect();
+        for (route, path) in routes.iter_mut().zip(paths.walks(&walks)) {
+            route.path = path;
+        }
+    }
+
     /// Whether task node `t` is free (the search may place it).
     #[inline]
     pub fn is_free(&self, t: usize) -> bool {
@@ -486,20 +523,47 @@ fn layout(problem: &Problem, fleet: &Fleet) -> Layout {
     (points, start, end, locks)
 }
 
+/// What a job on a `Setting` may use besides its distances.
+#[derive(Clone, Copy)]
+pub(crate) enum Geometry<'g> {
+    /// Euclidean problems: the plane coordinates of the base nodes.
+    Plane(&'g [[f64; 2]]),
+    /// Obstacle problems: the shortest paths behind the table, for the routes' waypoints.
+    Paths(&'g Paths<'g>),
+    /// An obstacle problem whose table build was stopped: each distance of the setting is a
+    /// search of its own, fine for measuring a few legs, far too slow to search with.
+    Unbuilt(&'g Paths<'g>),
+    /// Geographic and matrix problems.
+    Abstract,
+}
+
+impl<'g> Geometry<'g> {
+    /// The shortest paths among the obstacles, on an obstacle problem.
+    fn paths(self) -> Option<&'g Paths<'g>> {
+        match self {
+            Geometry::Paths(p) | Geometry::Unbuilt(p) => Some(p),
+            _ => None,
+        }
+    }
+}
+
 /// What runs on a fleet problem's `Setting`, whatever its base metric.
 pub(crate) trait OnSetting {
     type Out;
-    /// `points`: the plane coordinates of the base nodes (Euclidean problems only).
-    fn run<M: Metric>(self, s: &Setting<M>, points: Option<&[[f64; 2]]>) -> Self::Out;
+    fn run<M: Metric>(self, s: &Setting<M>, geometry: Geometry) -> Self::Out;
+
+    /// An obstacle problem's shortest-path table over `paths`' nodes, or `None` if the job
+    /// stopped its build. Without a stop signal to honour, the build runs to the end.
+    fn tabulate(&mut self, paths: &Paths) -> Option<Table> {
+        paths.table(&|| false, &mut |_| false)
+    }
 }
 
-/// Builds the `Setting` of `problem` with `fleet` and runs `job` on it; `None` for obstacle
-/// distances, which have no fleet path.
-pub(crate) fn with_setting<J: OnSetting>(
-    problem: &Problem,
-    fleet: &Fleet,
-    job: J,
-) -> Option<J::Out> {
+/// Builds the `Setting` of `problem` with `fleet` and runs `job` on it. On an obstacle problem
+/// the base metric is the shortest-path table `job.tabulate` builds (exact paths obey the
+/// triangle inequality, grid lengths need not), or, if the job stopped the build, the exact
+/// paths found leg by leg (`Geometry::Unbuilt`).
+pub(crate) fn with_setting<J: OnSetting>(problem: &Problem, fleet: &Fleet, mut job: J) -> J::Out {
     let k = problem.agents().len();
     let n = problem.tasks().len();
     let (points, start, end, locks) = layout(problem, fleet);
@@ -509,7 +573,7 @@ pub(crate) fn with_setting<J: OnSetting>(
         (k, n): (usize, usize),
         (start, end, locks): (Vec<usize>, Vec<Option<usize>>, Locks),
         triangle: bool,
-        points: Option<&[[f64; 2]]>,
+        geometry: Geometry,
         job: J,
     ) -> J::Out {
         let fixed: Vec<f64> = (0..k)
@@ -526,29 +590,67 @@ pub(crate) fn with_setting<J: OnSetting>(
         let ends = Ends::new(base, k, start, end);
         let rules = Rules::new(fleet, k, fixed);
         let s = Setting::locked(ends, rules, k, n, triangle, locks);
-        job.run(&s, points)
+        job.run(&s, geometry)
     }
     let parts = (start, end, locks);
-    Some(match problem.distance() {
+    match problem.distance() {
         Distance::Euclidean => {
             let base = Euclid::new(points.clone());
-            go(&base, fleet, (k, n), parts, true, Some(&points), job)
+            go(
+                &base,
+                fleet,
+                (k, n),
+                parts,
+                true,
+                Geometry::Plane(&points),
+                job,
+            )
         }
         Distance::Geographic => {
             let base = Geographic::new(&points);
-            go(&base, fleet, (k, n), parts, true, None, job)
+            go(&base, fleet, (k, n), parts, true, Geometry::Abstract, job)
         }
         Distance::Matrix(m) => {
             let base = UserMatrix::new(Arc::clone(m));
-            go(&base, fleet, (k, n), parts, false, None, job)
+            go(&base, fleet, (k, n), parts, false, Geometry::Abstract, job)
         }
-        Distance::Obstacles(_) => return None,
-    })
+        Distance::Obstacles(o) => {
+            let paths = Paths::new(o, points);
+            match job.tabulate(&paths) {
+                Some(table) => {
+                    let exact = o.resolution().is_none();
+                    go(
+                        &table,
+                        fleet,
+                        (k, n),
+                        parts,
+                        exact,
+                        Geometry::Paths(&paths),
+                        job,
+                    )
+                }
+                // The exact method: fast for a few legs, unlike a grid.
+                None => {
+                    let paths = paths.exact();
+                    go(
+                        &paths,
+                        fleet,
+                        (k, n),
+                        parts,
+                        true,
+                        Geometry::Unbuilt(&paths),
+                        job,
+                    )
+                }
+            }
+        }
+    }
 }
 
 /// The tasks of `problem` that no agent can serve even alone, each as a fault at its pointer
 /// naming the first reason: what `options.unassigned: "forbid"` refuses before solving. Empty
-/// for a problem without fleet fields or with obstacle distances.
+/// for a problem without fleet fields. On an obstacle problem this builds the shortest-path
+/// table.
 pub fn unservable(problem: &Problem) -> Vec<FieldError> {
     infeasible(problem).1
 }
@@ -562,7 +664,7 @@ pub fn stranded(problem: &Problem) -> Vec<FieldError> {
 
 fn infeasible(problem: &Problem) -> (Vec<FieldError>, Vec<FieldError>) {
     match problem.fleet() {
-        Some(fleet) => with_setting(problem, fleet, Faults).unwrap_or_default(),
+        Some(fleet) => with_setting(problem, fleet, Faults),
         None => Default::default(),
     }
 }
@@ -573,7 +675,7 @@ struct Faults;
 impl OnSetting for Faults {
     type Out = (Vec<FieldError>, Vec<FieldError>);
 
-    fn run<M: Metric>(self, setting: &Setting<M>, _: Option<&[[f64; 2]]>) -> Self::Out {
+    fn run<M: Metric>(self, setting: &Setting<M>, _: Geometry) -> Self::Out {
         let (k, n) = (setting.k, setting.n);
         let rules = &setting.rules;
         let mut agents = Vec::new();
@@ -649,8 +751,30 @@ pub(crate) fn solve(
     }
     impl OnSetting for Solve<'_, '_> {
         type Out = Solution;
-        fn run<M: Metric>(self, s: &Setting<M>, points: Option<&[[f64; 2]]>) -> Solution {
-            search::run(s, points, self.options, self.watch, self.warm)
+        fn run<M: Metric>(self, s: &Setting<M>, geometry: Geometry) -> Solution {
+            let mut solution = match geometry {
+                Geometry::Unbuilt(_) => unbuilt(s, self.watch),
+                Geometry::Plane(points) => {
+                    search::run(s, Some(points), self.options, self.watch, self.warm)
+                }
+                _ => search::run(s, None, self.options, self.watch, self.warm),
+            };
+            let tracing = std::time::Instant::now();
+            s.trace(&mut solution.routes, geometry);
+            solution.elapsed += tracing.elapsed();
+            solution
+        }
+
+        /// The table build is the solve's first phase: it reports progress and stops on
+        /// request, as a plain obstacle solve's does.
+        fn tabulate(&mut self, paths: &Paths) -> Option<Table> {
+            let nodes = paths.nodes();
+            let watch = &mut self.watch;
+            watch.building(0, nodes);
+            let stop = watch.stop_signal();
+            paths.table(&|| stop.is_stopped(), &mut |rows| {
+                watch.building(rows, nodes)
+            })
         }
     }
     let warm = fleet.is_warm().then(|| fleet.warm_routes());
@@ -659,9 +783,39 @@ pub(crate) fn solve(
         watch,
         warm,
     };
-    // Refused when the problem is built (`Fleet::check`), unless only warm routes are set,
-    // which the main pipeline takes.
-    with_setting(problem, fleet, job).expect("fleet fields are refused with obstacles")
+    with_setting(problem, fleet, job)
+}
+
+/// The answer to a stop during an obstacle problem's table build: a valid plan, not a good
+/// one. Every agent keeps only its locked tasks (its start → end leg otherwise) and every other
+/// task is left out: with limits, skills and pins, no single route is sure to take them all.
+fn unbuilt<M: Metric>(s: &Setting<M>, watch: RunControl) -> Solution {
+    let routes: Vec<Route> = (0..s.k).map(|g| s.route(g, &s.prefix[g])).collect();
+    let unassigned = (0..s.n)
+        .filter(|&i| s.free[i])
+        .map(|task| Unassigned {
+            task,
+            reasons: vec![Reason {
+                code: ReasonCode::NoRoom,
+                agent: None,
+                detail: "the solve was stopped while the distances were being built".into(),
+            }],
+        })
+        .collect();
+    Solution {
+        max_cost: routes.iter().map(|r| r.cost).fold(0.0, f64::max),
+        total_cost: routes.iter().map(|r| r.cost).sum(),
+        routes,
+        passes: 0,
+        moves_accepted: 0,
+        elapsed: watch.elapsed(),
+        stop_reason: StopReason::Cancelled,
+        lower_bound: None,
+        unassigned,
+        convergence: watch.into_curve(),
+        warm_start: None,
+        changes: None,
+    }
 }
 
 #[cfg(test)]

@@ -46,7 +46,24 @@ impl Fleet {
             .any(|a| a.start.is_some() || a.end != End::Depot)
     }
 
-    /// Every fault of these fields against the problem's members and distance.
+    /// The starts and ends given as points, each with its pointer (`/agents/i/start`,
+    /// `/agents/i/end`): with obstacles they must lie in free space like the depots.
+    pub(crate) fn points(&self) -> Vec<(FieldPath, [f64; 2])> {
+        let mut out = Vec::new();
+        for (i, a) in self.agents.iter().enumerate() {
+            let at = |key: &'static str| FieldPath::new().key("agents").index(i).key(key);
+            if let Some(Place::Point(p)) = a.start {
+                out.push((at("start"), p));
+            }
+            if let End::At(Place::Point(p)) = a.end {
+                out.push((at("end"), p));
+            }
+        }
+        out
+    }
+
+    /// Every fault of these fields against the problem's members and distance (with
+    /// obstacles, where the points lie is `Problem::with_fleet`'s check, with the depots').
     pub(crate) fn check(
         &self,
         agents: &[Agent],
@@ -87,11 +104,6 @@ impl Fleet {
             for (place, point_key, row_key) in places {
                 match (place, distance, rows) {
                     (None, ..) => {}
-                    (Some(_), Distance::Obstacles(_), _) => push(
-                        at(point_key),
-                        "separate starts and ends are not supported with obstacle distances yet"
-                            .into(),
-                    ),
                     (Some(Place::Point(_)), _, Some(_)) => push(
                         at(point_key),
                         format!("a matrix problem names this point by its row: use {row_key}"),
@@ -165,13 +177,6 @@ impl Fleet {
                     }
                 }
             }
-        }
-        if matches!(distance, Distance::Obstacles(_)) && errors.is_empty() && !self.only_routes() {
-            errors.push(FieldError::new(
-                FieldPath::new().key("distance").key("type"),
-                "the fleet fields (speed, service, limits, skills, locks, pins, availability) \
-                 are not supported with obstacle distances yet",
-            ));
         }
         errors
     }

@@ -247,7 +247,8 @@ impl Problem {
     }
 
     /// `new` with the heterogeneous-fleet fields: their points are checked like depots (finite,
-    /// in range, not inside a polygon), their matrix rows must exist, speeds must be positive.
+    /// in range, not inside a polygon, connected to the rest by free space), their matrix rows
+    /// must exist, speeds must be positive.
     /// With a matrix, rows past the tasks' are allowed only as some agent's start or end.
     pub fn with_fleet(
         agents: Vec<Agent>,
@@ -302,15 +303,23 @@ impl Problem {
             }
         }
         if let Distance::Obstacles(o) = &distance {
+            // The fleet's start and end points after the nodes: free space must connect them
+            // all, and the grid must cover them all.
+            let extra = fleet.as_ref().map(Fleet::points).unwrap_or_default();
             let points: Vec<[f64; 2]> = agents
                 .iter()
                 .map(|a| a.depot)
                 .chain(tasks.iter().map(|t| t.location))
+                .chain(extra.iter().map(|e| e.1))
                 .collect();
             if points.iter().flatten().all(|c| c.is_finite()) {
-                let k = agents.len();
+                let (k, nodes) = (agents.len(), agents.len() + tasks.len());
                 for (node, message) in o.check_nodes(&points) {
-                    push(FieldError::new(node_path(node, k), message));
+                    let path = match node.checked_sub(nodes) {
+                        Some(e) => extra[e].0.clone(),
+                        None => node_path(node, k),
+                    };
+                    push(FieldError::new(path, message));
                 }
                 if let Some(message) = o.check_grid(&points) {
                     push(FieldError::new(

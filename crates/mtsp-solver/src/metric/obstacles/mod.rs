@@ -16,7 +16,7 @@ use std::collections::BTreeMap;
 
 use rayon::prelude::*;
 
-use crate::metric::{euclidean, Table};
+use crate::metric::{euclidean, Metric, Table};
 use crate::model::problem::{FieldError, FieldPath};
 use geometry::{containing, properly_cross, signed_area, visible, Polygon};
 use grid::{Grid, Scratch, MAX_GRID_POINTS};
@@ -276,6 +276,11 @@ impl<'a> Paths<'a> {
         }
     }
 
+    /// How many nodes the paths join.
+    pub fn nodes(&self) -> usize {
+        self.points.len()
+    }
+
     /// The same nodes with the exact method only.
     pub fn exact(self) -> Paths<'a> {
         Paths {
@@ -463,6 +468,19 @@ impl<'a> Paths<'a> {
                 out
             })
             .collect()
+    }
+}
+
+/// Each distance found by its own search from the lower-numbered end, as `walks` finds its
+/// legs: for the few legs of a plan made without the table (a stopped build), never a search.
+impl Metric for Paths<'_> {
+    fn dist(&self, from: usize, to: usize) -> f64 {
+        let (lo, hi) = (from.min(to), from.max(to));
+        self.legs(lo, &[hi])[0].0
+    }
+
+    fn symmetric(&self) -> bool {
+        true
     }
 }
 
