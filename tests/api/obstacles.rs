@@ -170,3 +170,40 @@ async fn euclidean_solutions_have_no_path_field() {
     let s: Value = res.json().await.unwrap();
     assert!(s["routes"][0].get("path").is_none());
 }
+
+#[tokio::test]
+async fn fleet_fields_on_an_obstacle_job_start_and_end_where_they_say() {
+    let app = spawn_app().await;
+    let mut buried = yard(places(&[[0.0, 8.0], [10.0, 8.0]]), None);
+    buried["agents"][0]["start"] = json!([5, 0]);
+    buried["agents"][1]["end"] = json!([25, 25]);
+    assert_eq!(
+        pointers(&app, &buried).await,
+        ["/agents/0/start", "/agents/1/end"]
+    );
+    let mut body = yard(
+        places(&[[0.0, 8.0], [10.0, 8.0], [5.0, 9.0], [8.0, 3.0]]),
+        None,
+    );
+    body["agents"][0]["start"] = json!([2, -3]);
+    body["agents"][0]["end"] = json!("open");
+    body["agents"][1]["end"] = json!([12, 9]);
+    body["agents"][1]["speed"] = json!(2);
+    body["tasks"][2]["service"] = json!(1.5);
+    let id = app.submit(&body).await;
+    let view = app.wait_final(&id).await;
+    assert_eq!(view.status.as_str(), "succeeded");
+    let solution = app.solution(&id).await;
+    let problem = mtsp::wire::decode(&serde_json::to_vec(&body).unwrap(), &Default::default())
+        .unwrap()
+        .problem;
+    assert_valid(&problem, &solution);
+    let path = |g: usize| {
+        solution.routes[g]
+            .path
+            .clone()
+            .expect("obstacle routes carry a path")
+    };
+    assert_eq!(path(0).first(), Some(&[2.0, -3.0]));
+    assert_eq!(path(1).last(), Some(&[12.0, 9.0]));
+}
