@@ -24,7 +24,6 @@ use crate::model::problem::{End, FieldError, FieldPath, Fleet, Place, Problem};
 use crate::model::solution::{Reason, ReasonCode, Route, RouteDetail, Solution, Stop, Unassigned};
 use crate::options::Options;
 use crate::progress::control::RunControl;
-use crate::progress::StopReason;
 use crate::Distance;
 
 /// A metric over the solver's nodes (depots, then tasks) whose agent nodes stand for each
@@ -802,20 +801,7 @@ fn unbuilt<M: Metric>(s: &Setting<M>, watch: RunControl) -> Solution {
             }],
         })
         .collect();
-    Solution {
-        max_cost: routes.iter().map(|r| r.cost).fold(0.0, f64::max),
-        total_cost: routes.iter().map(|r| r.cost).sum(),
-        routes,
-        passes: 0,
-        moves_accepted: 0,
-        elapsed: watch.elapsed(),
-        stop_reason: StopReason::Cancelled,
-        lower_bound: None,
-        unassigned,
-        convergence: watch.into_curve(),
-        warm_start: None,
-        changes: None,
-    }
+    Solution::cancelled(routes, unassigned, watch.elapsed(), watch.into_curve())
 }
 
 #[cfg(test)]

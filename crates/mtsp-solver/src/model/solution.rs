@@ -273,6 +273,30 @@ pub struct Evaluation {
 }
 
 impl Solution {
+    /// The plan returned when a solve is cancelled before its search starts (a stop during an
+    /// obstacle table's build): valid, no passes, no bound.
+    pub(crate) fn cancelled(
+        routes: Vec<Route>,
+        unassigned: Vec<Unassigned>,
+        elapsed: Duration,
+        convergence: Vec<Progress>,
+    ) -> Solution {
+        Solution {
+            max_cost: routes.iter().map(|r| r.cost).fold(0.0, f64::max),
+            total_cost: routes.iter().map(|r| r.cost).sum(),
+            routes,
+            passes: 0,
+            moves_accepted: 0,
+            elapsed,
+            stop_reason: StopReason::Cancelled,
+            lower_bound: None,
+            unassigned,
+            convergence,
+            warm_start: None,
+            changes: None,
+        }
+    }
+
     /// `(max_cost − lower_bound) / lower_bound`: a certificate that no plan's makespan is lower
     /// than `max_cost / (1 + gap)`. None without a positive bound.
     pub fn gap(&self) -> Option<f64> {

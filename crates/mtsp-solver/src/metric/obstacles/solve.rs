@@ -8,7 +8,6 @@ use crate::model::solution::{Route, Solution};
 use crate::options::Options;
 use crate::pipeline::{self, Space};
 use crate::progress::control::RunControl;
-use crate::progress::StopReason;
 
 /// Solves an obstacle problem: `solve`'s arm for `Distance::Obstacles`.
 pub fn solve(o: &Obstacles, problem: &Problem, options: &Options, watch: RunControl) -> Solution {
@@ -100,18 +99,5 @@ fn unbuilt(problem: &Problem, paths: Paths, watch: RunControl) -> Solution {
         .sum();
     routes[0].tasks = tasks;
     routes[0].cost = cost;
-    Solution {
-        max_cost: cost,
-        total_cost: cost,
-        routes,
-        passes: 0,
-        moves_accepted: 0,
-        elapsed: watch.elapsed(),
-        stop_reason: StopReason::Cancelled,
-        lower_bound: None,
-        unassigned: Vec::new(),
-        convergence: watch.into_curve(),
-        warm_start: None,
-        changes: None,
-    }
+    Solution::cancelled(routes, Vec::new(), watch.elapsed(), watch.into_curve())
 }
