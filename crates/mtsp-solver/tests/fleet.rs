@@ -783,3 +783,65 @@ fn a_stop_during_a_fleet_obstacle_table_still_returns_a_valid_plan() {
         assert_eq!(s.unassigned.len(), 20 - locked);
     }
 }
+
+#[test]
+fn a_start_or_end_walled_off_from_the_rest_is_refused() {
+    // A ring of four overlapping bars around (5, 5).
+    let bar = |x0: f64, y0: f64, x1: f64, y1: f64| vec![[x0, y0], [x1, y0], [x1, y1], [x0, y1]];
+    let ring = vec![
+        bar(2.0, 2.0, 8.0, 3.0),
+        bar(7.0, 2.0, 8.0, 8.0),
+        bar(2.0, 7.0, 8.0, 8.0),
+        bar(2.0, 2.0, 3.0, 8.0),
+    ];
+    let o = Distance::Obstacles(Arc::new(Obstacles::new(ring, None).unwrap()));
+    let agents = vec![Agent {
+        id: "a".into(),
+        depot: [0.0, 0.0],
+    }];
+    let tasks = vec![Task {
+        id: "t".into(),
+        location: [10.0, 10.0],
+    }];
+    let fleet = Fleet {
+        agents: vec![AgentSpec {
+            end: End::At(Place::Point([5.0, 5.0])),
+            ..AgentSpec::default()
+        }],
+        tasks: vec![TaskSpec::default()],
+    };
+    let err = Problem::with_fleet(agents, tasks, o, Some(fleet)).unwrap_err();
+    let found: Vec<String> = err.errors.iter().map(|f| f.to_string()).collect();
+    assert_eq!(found.len(), 1, "{found:?}");
+    assert!(
+        found[0].starts_with("agents[0].end: unreachable"),
+        "{found:?}"
+    );
+}
+
+#[test]
+fn a_far_start_counts_in_the_grid_size() {
+    // Without the start, the grid over the map is small; with it, it would be enormous.
+    let agents = vec![Agent {
+        id: "a".into(),
+        depot: [10.0, 45.0],
+    }];
+    let tasks = vec![Task {
+        id: "t".into(),
+        location: [50.0, 45.0],
+    }];
+    let fleet = Fleet {
+        agents: vec![AgentSpec {
+            start: Some(Place::Point([1.0e6, 1.0e6])),
+            ..AgentSpec::default()
+        }],
+        tasks: vec![TaskSpec::default()],
+    };
+    let err = Problem::with_fleet(agents, tasks, obstacles(Some(1.0)), Some(fleet)).unwrap_err();
+    let found: Vec<String> = err.errors.iter().map(|f| f.to_string()).collect();
+    assert_eq!(found.len(), 1, "{found:?}");
+    assert!(
+        found[0].starts_with("distance.resolution: the grid would have"),
+        "{found:?}"
+    );
+}

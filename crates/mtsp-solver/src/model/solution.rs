@@ -13,8 +13,11 @@ pub struct Route {
     /// problem the route's duration, `detail.travel_time + detail.service_time`.
     pub cost: f64,
     /// Obstacle problems only: the waypoints of the whole walk, from the depot through every
-    /// task in order back to the depot, so a robot can follow it; its length is `cost`.
-    /// Empty for other metrics and for idle agents.
+    /// task in order back to the depot, so a robot can follow it; its length is `cost`. With
+    /// fleet fields, from the agent's start through every task to its end (nothing after the
+    /// last task on an open end; an idle agent whose end is elsewhere flies start → end), and
+    /// its length is `detail.distance`. Empty for other metrics, for an agent that stays put
+    /// and for an unavailable one.
     pub path: Vec<[f64; 2]>,
     /// Fleet problems only (`Problem::fleet`): how the cost, a duration, splits, and when each
     /// stop is reached. `None` for other problems, whose cost is the length.
