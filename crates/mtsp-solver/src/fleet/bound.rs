@@ -261,7 +261,7 @@ mod tests {
 
     impl crate::fleet::OnSetting for BoundAndOptimum {
         type Out = (f64, Option<f64>, bool);
-        fn run<M: Metric>(self, s: &Setting<M>, _: Option<&[[f64; 2]]>) -> Self::Out {
+        fn run<M: Metric>(self, s: &Setting<M>, _: crate::fleet::Geometry) -> Self::Out {
             let servable: Vec<bool> = (0..s.n)
                 .map(|i| s.free[i] && s.unservable(s.k + i).is_none())
                 .collect();
@@ -297,7 +297,7 @@ mod tests {
                 }
             }
             let p = Problem::with_fleet(agents, tasks, crate::Distance::Euclidean, Some(fleet.clone())).unwrap();
-            let (lb, opt, all) = crate::fleet::with_setting(&p, &fleet, BoundAndOptimum).unwrap();
+            let (lb, opt, all) = crate::fleet::with_setting(&p, &fleet, BoundAndOptimum);
             if let (true, Some(opt)) = (all, opt) {
                 prop_assert!(lb <= opt * (1.0 + 1e-9), "bound {lb} above the optimum {opt}");
             }
