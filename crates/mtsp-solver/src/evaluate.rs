@@ -8,6 +8,8 @@
 use std::time::Instant;
 
 use crate::fleet::{with_setting, Geometry, OnSetting, Setting};
+use crate::metric::obstacles::Paths;
+use crate::metric::Table;
 use crate::metric::{Distance, Metric};
 use crate::model::problem::{Fleet, Problem};
 use crate::model::solution::{Evaluation, Route, Solution, Violation, ViolationCode};
@@ -44,7 +46,14 @@ pub fn evaluate(problem: &Problem, plan: &[Vec<usize>]) -> Evaluation {
                 a.route = None;
                 a.locked = 0;
             }
-            let mut routes = with_setting(problem, &fleet, Measure(&plan));
+            let mut routes = with_setting(
+                problem,
+                &fleet,
+                Measure {
+                    plan: &plan,
+                    grid: matches!(problem.distance(), Distance::Obstacles(o) if o.resolution().is_some()),
+                },
+            );
             if today {
                 for r in &mut routes {
                     r.detail = None;
@@ -74,14 +83,19 @@ pub fn evaluate(problem: &Problem, plan: &[Vec<usize>]) -> Evaluation {
     }
 }
 
-struct Measure<'p>(&'p [Vec<usize>]);
+/// Measures a plan; `grid`: an obstacle problem with a grid resolution, whose routes are
+/// measured in grid lengths, as its solve measures them.
+struct Measure<'p> {
+    plan: &'p [Vec<usize>],
+    grid: bool,
+}
 
 impl OnSetting for Measure<'_> {
     type Out = Vec<Route>;
 
     fn run<M: Metric>(self, s: &Setting<M>, geometry: Geometry) -> Vec<Route> {
         let mut routes: Vec<Route> = self
-            .0
+            .plan
             .iter()
             .enumerate()
             .map(|(g, r)| {
@@ -91,6 +105,15 @@ impl OnSetting for Measure<'_> {
             .collect();
         s.trace(&mut routes, geometry);
         routes
+    }
+
+    /// A plan's legs are few: with exact paths each is found on its own, never a whole table.
+    /// Grid lengths come from the table, the same numbers a solve measures with.
+    fn tabulate(&mut self, paths: &Paths) -> Option<Table> {
+        match self.grid {
+            true => paths.table(&|| false, &mut |_| false),
+            false => None,
+        }
     }
 }
 

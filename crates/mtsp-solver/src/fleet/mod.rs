@@ -654,8 +654,9 @@ pub(crate) fn with_setting<J: OnSetting>(problem: &Problem, fleet: &Fleet, mut j
 
 /// The tasks of `problem` that no agent can serve even alone, each as a fault at its pointer
 /// naming the first reason: what `options.unassigned: "forbid"` refuses before solving. Empty
-/// for a problem without fleet fields. On an obstacle problem this builds the shortest-path
-/// table.
+/// for a problem without fleet fields. On an obstacle problem the distances are straight lines
+/// (lower bounds of the real ways), except on a grid with distance limits, whose table this
+/// builds.
 pub fn unservable(problem: &Problem) -> Vec<FieldError> {
     infeasible(problem).1
 }
@@ -668,9 +669,30 @@ pub fn stranded(problem: &Problem) -> Vec<FieldError> {
 }
 
 fn infeasible(problem: &Problem) -> (Vec<FieldError>, Vec<FieldError>) {
-    match problem.fleet() {
-        Some(fleet) => with_setting(problem, fleet, Faults),
-        None => Default::default(),
+    let Some(fleet) = problem.fleet() else {
+        return Default::default();
+    };
+    let limits = fleet
+        .agents
+        .iter()
+        .any(|a| a.max_distance.is_some() || a.max_duration.is_some());
+    match problem.distance() {
+        // An exact way around obstacles is never shorter than the straight line, so verdicts
+        // on straight lines are proofs the search's own (on exact paths) include, and checking
+        // a request builds no shortest-path table. Grid lengths break the triangle inequality,
+        // so the search proves less with them: with distance limits a grid problem is checked
+        // on its own table, for the two verdicts to agree; without limits no verdict needs a
+        // distance.
+        Distance::Obstacles(o) if o.resolution().is_none() || !limits => match Problem::with_fleet(
+            problem.agents().to_vec(),
+            problem.tasks().to_vec(),
+            Distance::Euclidean,
+            Some(fleet.clone()),
+        ) {
+            Ok(straight) => with_setting(&straight, fleet, Faults),
+            Err(_) => Default::default(),
+        },
+        _ => with_setting(problem, fleet, Faults),
     }
 }
 
