@@ -677,30 +677,47 @@ fn infeasible(problem: &Problem) -> (Vec<FieldError>, Vec<FieldError>) {
         .iter()
         .any(|a| a.max_distance.is_some() || a.max_duration.is_some());
     match problem.distance() {
-        // An exact way around obstacles is never shorter than the straight line, so verdicts
-        // on straight lines are proofs the search's own (on exact paths) include, and checking
-        // a request builds no shortest-path table. Grid lengths break the triangle inequality,
-        // so the search proves less with them: with distance limits a grid problem is checked
-        // on its own table, for the two verdicts to agree; without limits no verdict needs a
-        // distance.
-        Distance::Obstacles(o) if o.resolution().is_none() || !limits => match Problem::with_fleet(
-            problem.agents().to_vec(),
-            problem.tasks().to_vec(),
-            Distance::Euclidean,
-            Some(fleet.clone()),
-        ) {
-            Ok(straight) => with_setting(&straight, fleet, Faults),
-            Err(_) => Default::default(),
-        },
-        _ => with_setting(problem, fleet, Faults),
+        // An exact way around obstacles is never shorter than the straight line, so task
+        // verdicts on straight lines are proofs the search's own (on exact paths) include, and
+        // checking a request builds no shortest-path table. The agents' verdicts need only a
+        // few legs each (the locked prefix, the way to the end), found on their own. Grid
+        // lengths break the triangle inequality, so the search proves less with them: with
+        // distance limits a grid problem is checked on its own table, for the verdicts to
+        // agree; without limits no verdict needs a distance.
+        Distance::Obstacles(o) if o.resolution().is_none() || !limits => {
+            let straight = Problem::with_fleet(
+                problem.agents().to_vec(),
+                problem.tasks().to_vec(),
+                Distance::Euclidean,
+                Some(fleet.clone()),
+            );
+            let Ok(straight) = straight else {
+                return Default::default();
+            };
+            let tasks = with_setting(&straight, fleet, Faults { table: true }).1;
+            let agents = with_setting(problem, fleet, Faults { table: false }).0;
+            (agents, tasks)
+        }
+        _ => with_setting(problem, fleet, Faults { table: true }),
     }
 }
 
 /// The faults `stranded` and `unservable` report.
-struct Faults;
+struct Faults {
+    /// Whether an obstacle problem's whole table may be built (else legs are found one by
+    /// one, and only the agents' verdicts are asked for: the tasks' need n × k legs).
+    table: bool,
+}
 
 impl OnSetting for Faults {
     type Out = (Vec<FieldError>, Vec<FieldError>);
+
+    fn tabulate(&mut self, paths: &Paths) -> Option<Table> {
+        match self.table {
+            true => paths.table(&|| false, &mut |_| false),
+            false => None,
+        }
+    }
 
     fn run<M: Metric>(self, setting: &Setting<M>, _: Geometry) -> Self::Out {
         let (k, n) = (setting.k, setting.n);
@@ -733,7 +750,8 @@ impl OnSetting for Faults {
             }
         }
         let mut out = Vec::new();
-        for i in (0..n).filter(|&i| setting.free[i]) {
+        let asked = if self.table { n } else { 0 };
+        for i in (0..asked).filter(|&i| setting.free[i]) {
             if let Some(reasons) = setting.unservable(k + i) {
                 let first = &reasons[0];
                 let path = FieldPath::new().key("tasks").index(i);
