@@ -8,15 +8,28 @@ use clap::{Args, ValueEnum};
 
 use crate::instances::generate::{generate, mixed_fleet, Layout};
 use crate::instances::{hehao, tsplib, ReadError};
-use crate::wire::{self, Caps, DecodeError, OptionsDto, ProblemDto, SolutionDto};
+use crate::wire::{self, Caps, DecodeError, Decoded, ModeDto, OptionsDto, ProblemDto, SolutionDto};
 use mtsp_solver::Problem;
 use mtsp_solver::{check, solve, Algorithm, Options};
 use mtsp_solver::{Control, Progress, StopSignal};
 
+/// The exit status of `mtsp solve --evaluate` when the plan breaks a rule (its JSON is
+/// written all the same): not 1, which is an error, nor 2, clap's usage error.
+pub const EXIT_VIOLATIONS: u8 = 3;
+
 #[derive(Args, Debug)]
+#[command(
+    after_help = "Exit status: 0 on success; 1 on an error (a refused problem lists each \
+    fault as `at \"POINTER\": MESSAGE`); 2 on a usage error; with --evaluate, 3 when the plan \
+    breaks a rule (the evaluation, with its `violations`, is written all the same)."
+)]
 pub struct SolveArgs {
     /// A problem: the JSON form, a TSPLIB `.tsp` file or a He & Hao `.txt` file.
     pub file: PathBuf,
+    /// Solve nothing: measure the plan the JSON problem's `agents[].route` give (as
+    /// `options.mode: "evaluate"` does) and print its costs, schedule and `violations`.
+    #[arg(long, conflicts_with_all = ["agents", "algorithm", "seed", "neighbors", "time_limit"])]
+    pub evaluate: bool,
     /// Agents for `.tsp` files (required) and `.txt` files (default: the file's count); all
     /// start at node 1.
     #[arg(long)]
@@ -117,6 +130,20 @@ pub enum CliError {
     Write(#[from] std::io::Error),
     #[error("internal error: the solution failed its check: {0}")]
     Check(String),
+    /// `--evaluate` on a plan that breaks rules: not a failure of the command, but a status a
+    /// script can test (`EXIT_VIOLATIONS`).
+    #[error("the plan breaks {0} rule(s): see its \"violations\"")]
+    Violations(usize),
+}
+
+impl CliError {
+    /// The process's exit status for this error.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            CliError::Violations(_) => EXIT_VIOLATIONS,
+            _ => 1,
+        }
+    }
 }
 
 fn describe(e: &DecodeError) -> String {
@@ -149,23 +176,31 @@ pub fn load(path: &Path, agents: Option<usize>) -> Result<(Problem, Options), Cl
             let k = agents.or(inst.salesmen).unwrap_or(1);
             Ok((inst.to_problem(k)?, Options::default()))
         }
-        _ => {
-            let text = std::fs::read(path).map_err(|source| ReadError::Io {
-                path: path.display().to_string(),
-                source,
-            })?;
-            // The same decoder and caps as the server's defaults: one contract.
-            wire::decode(&text, &Caps::default())
-                .map(|d| (d.problem, d.options))
-                .map_err(|source| CliError::Decode {
-                    path: path.display().to_string(),
-                    source,
-                })
-        }
+        _ => read_json(path, None).map(|d| (d.problem, d.options)),
     }
 }
 
+/// Reads a JSON problem with the same decoder and caps as the server's defaults (one
+/// contract), in `mode` if given, else in the mode the file asks for.
+fn read_json(path: &Path, mode: Option<ModeDto>) -> Result<Decoded, CliError> {
+    let text = std::fs::read(path).map_err(|source| ReadError::Io {
+        path: path.display().to_string(),
+        source,
+    })?;
+    match mode {
+        Some(mode) => wire::decode_in(&text, &Caps::default(), mode),
+        None => wire::decode(&text, &Caps::default()),
+    }
+    .map_err(|source| CliError::Decode {
+        path: path.display().to_string(),
+        source,
+    })
+}
+
 pub fn solve_command(args: SolveArgs) -> Result<(), CliError> {
+    if args.evaluate {
+        return evaluate_command(&args);
+    }
     let (problem, mut options) = load(&args.file, args.agents)?;
     if let Some(a) = args.algorithm {
         options.algorithm = a.into();
@@ -203,12 +238,34 @@ pub fn solve_command(args: SolveArgs) -> Result<(), CliError> {
             eprintln!("peak_rss_kib {}", kib.trim().trim_end_matches(" kB"));
         }
     }
-    let dto = SolutionDto::new(&problem, &solution);
-    if let Some(path) = &args.svg {
-        std::fs::write(path, crate::draw::plan::svg(&problem, &dto))?;
+    write_solution(&args, &problem, &SolutionDto::new(&problem, &solution))
+}
+
+/// `mtsp solve --evaluate`: the plan a JSON problem's routes give, measured and judged.
+fn evaluate_command(args: &SolveArgs) -> Result<(), CliError> {
+    let ext = args.file.extension().and_then(|e| e.to_str()).unwrap_or("");
+    if matches!(ext, "tsp" | "txt") {
+        return Err(CliError::Usage(
+            "--evaluate reads a JSON problem: its agents[].route are the plan".into(),
+        ));
     }
-    let json = serde_json::to_string_pretty(&dto).expect("solutions serialise");
-    match args.output {
+    let d = read_json(&args.file, Some(ModeDto::Evaluate))?;
+    let plan = d.plan.unwrap_or_default();
+    let dto = SolutionDto::evaluated(&d.problem, &plan);
+    write_solution(args, &d.problem, &dto)?;
+    match dto.violations.as_ref().map_or(0, Vec::len) {
+        0 => Ok(()),
+        n => Err(CliError::Violations(n)),
+    }
+}
+
+/// Writes a solution's JSON where the arguments say, and its picture if asked.
+fn write_solution(args: &SolveArgs, problem: &Problem, dto: &SolutionDto) -> Result<(), CliError> {
+    if let Some(path) = &args.svg {
+        std::fs::write(path, crate::draw::plan::svg(problem, dto))?;
+    }
+    let json = serde_json::to_string_pretty(dto).expect("solutions serialise");
+    match &args.output {
         Some(path) => std::fs::write(path, json + "\n")?,
         None => {
             let mut out = std::io::stdout().lock();

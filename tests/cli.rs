@@ -4,14 +4,24 @@
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
-/// Writes `body` to a fresh file and runs `mtsp solve` on it.
+/// Writes `body` to a fresh file and runs `mtsp solve --quiet` on it.
 fn solve(name: &str, body: &str) -> Output {
+    run(&["solve", "--quiet"], name, body)
+}
+
+/// Writes `body` to a fresh file and runs `mtsp solve --evaluate` on it.
+fn evaluate(name: &str, body: &str) -> Output {
+    run(&["solve", "--evaluate"], name, body)
+}
+
+/// Writes `body` to a fresh file named for `name` and runs `mtsp ARGS FILE`.
+fn run(args: &[&str], name: &str, body: &str) -> Output {
     let dir = std::env::temp_dir().join(format!("mtsp-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path: PathBuf = dir.join(format!("{name}.json"));
     std::fs::write(&path, body).unwrap();
     Command::new(env!("CARGO_BIN_EXE_mtsp"))
-        .args(["solve", "--quiet"])
+        .args(args)
         .arg(&path)
         .output()
         .unwrap()
@@ -101,6 +111,55 @@ fn malformed_json_is_reported_as_such() {
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("malformed JSON"), "{err}");
+}
+
+#[test]
+fn evaluate_measures_the_routes_and_exits_3_on_violations() {
+    let plan = r#"{"agents": [{"id": 1, "depot": [0, 0], "route": [10, 11, 10]}, {"id": 2, "depot": [10, 0], "route": []}],
+        "tasks": [{"id": 10, "location": [3, 4]}, {"id": 11, "location": [6, 8]}, {"id": 12, "location": [9, 0]}]}"#;
+    let out = evaluate("broken-plan", plan);
+    assert_eq!(
+        out.status.code(),
+        Some(3),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let s: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let codes: Vec<(&str, &serde_json::Value)> = s["violations"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| (v["code"].as_str().unwrap(), &v["task"]))
+        .collect();
+    assert_eq!(
+        codes,
+        [
+            ("repeated", &serde_json::json!(10)),
+            ("missing", &serde_json::json!(12))
+        ],
+        "{s}"
+    );
+    // 0 → 10 → 11 → 10 → 0: 5 + 5 + 5 + 5.
+    assert!((s["max_cost"].as_f64().unwrap() - 20.0).abs() < 1e-9, "{s}");
+    assert!(String::from_utf8_lossy(&out.stderr).contains("violations"));
+
+    let fixed = plan
+        .replace("[10, 11, 10]", "[10, 11]")
+        .replace(r#""route": []"#, r#""route": [12]"#);
+    let out = evaluate("good-plan", &fixed);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let s: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(s["violations"], serde_json::json!([]), "{s}");
+    assert_eq!(s["routes"][1]["tasks"], serde_json::json!([12]));
+
+    // An unknown id is refused as the API refuses it: exit 1, at its pointer.
+    let out = evaluate("unknown-plan", &plan.replace("[10, 11, 10]", "[10, 99]"));
+    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(pointers(&out), ["/agents/0/route/1"]);
 }
 
 #[test]

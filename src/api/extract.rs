@@ -17,9 +17,14 @@ use mtsp_solver::Problem;
 const DECODE_INLINE_MAX: usize = 64 * 1024;
 
 /// A validated problem and its options, from a JSON body, with the body as received (what a
-/// job stores).
+/// job stores), and in evaluate mode the plan to measure (`wire::Decoded::plan`).
 #[derive(Debug)]
-pub struct ProblemJson(pub Problem, pub Options, pub Bytes);
+pub struct ProblemJson(
+    pub Problem,
+    pub Options,
+    pub Bytes,
+    pub Option<Vec<Vec<usize>>>,
+);
 
 /// Returns true if and only if `value` names JSON (`application/json` or `application/*+json`,
 /// with any parameters).
@@ -66,7 +71,7 @@ impl FromRequest<AppState> for ProblemJson {
         let costly = bytes.len() > DECODE_INLINE_MAX
             || contains(&bytes, b"obstacles")
             || bytes.contains(&b'\\');
-        let (problem, options) = if costly {
+        let (problem, options, plan) = if costly {
             let body = bytes.clone();
             tokio::task::spawn_blocking(move || decode(&body, &caps))
                 .await
@@ -74,15 +79,18 @@ impl FromRequest<AppState> for ProblemJson {
         } else {
             decode(&bytes, &caps)?
         };
-        Ok(ProblemJson(problem, options, bytes))
+        Ok(ProblemJson(problem, options, bytes, plan))
     }
 }
 
+/// A decoded body: the problem, its options, and in evaluate mode its plan.
+pub type Parts = (Problem, Options, Option<Vec<Vec<usize>>>);
+
 /// Decodes and validates a problem body with the server's caps, as `wire::decode` does for
 /// the CLI too, and maps its errors to 400 (not JSON) and 422 (not a valid problem).
-pub fn decode(bytes: &[u8], caps: &Caps) -> Result<(Problem, Options), ApiError> {
+pub fn decode(bytes: &[u8], caps: &Caps) -> Result<Parts, ApiError> {
     match wire::decode(bytes, caps) {
-        Ok(d) => Ok((d.problem, d.options)),
+        Ok(d) => Ok((d.problem, d.options, d.plan)),
         Err(DecodeError::Syntax(s)) => Err(ApiError::MalformedJson(s)),
         Err(DecodeError::Invalid(p)) => Err(ApiError::from(p)),
     }

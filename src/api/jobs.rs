@@ -78,7 +78,7 @@ pub async fn problem_of(state: &AppState, job: &JobView) -> Result<mtsp_solver::
         .await?
         .ok_or_else(|| ApiError::NotFound(format!("no job {:?}", job.id.to_string())))?;
     let caps = state.limits.caps();
-    let (problem, _) = tokio::task::spawn_blocking(move || super::extract::decode(&body, &caps))
+    let (problem, ..) = tokio::task::spawn_blocking(move || super::extract::decode(&body, &caps))
         .await
         .map_err(|e| ApiError::Internal(format!("decoding task: {e}")))??;
     Ok(problem)
@@ -117,7 +117,7 @@ pub async fn create(
     State(state): State<AppState>,
     owner: Owner,
     headers: HeaderMap,
-    ProblemJson(problem, _, body): ProblemJson,
+    ProblemJson(problem, _, body, _): ProblemJson,
 ) -> Result<Response, ApiError> {
     let key = idempotency_key(&headers)?;
     let submitted = state
@@ -271,16 +271,24 @@ pub async fn delete(
 }
 
 /// `POST /v1/solve`: solves on the workers and answers with the solution; small problems only.
-/// Nothing of it is stored: it lives as long as its request.
+/// Nothing of it is stored: it lives as long as its request. In evaluate mode it measures the
+/// given plan instead, off the runtime but not on the workers: there is no search to queue.
 pub async fn solve(
     State(state): State<AppState>,
-    ProblemJson(problem, mut options, _): ProblemJson,
+    ProblemJson(problem, mut options, _, plan): ProblemJson,
 ) -> Result<Response, ApiError> {
     let cap = state.limits.sync_max_tasks;
     if problem.tasks().len() > cap {
         return Err(ApiError::TooLarge(format!(
             "POST /v1/solve takes at most {cap} tasks; submit larger problems to POST /v1/jobs"
         )));
+    }
+    if let Some(plan) = plan {
+        let evaluated =
+            tokio::task::spawn_blocking(move || SolutionDto::evaluated(&problem, &plan))
+                .await
+                .map_err(|e| ApiError::Internal(format!("evaluating task: {e}")))?;
+        return Ok(Json(evaluated).into_response());
     }
     // As for jobs: a caller's limit is a budget to spend, the server's only a cut-off.
     let limit = state

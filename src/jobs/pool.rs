@@ -134,6 +134,12 @@ fn run(settings: &Settings, work: Work) {
         let (problem, options) = match input {
             Input::Ready { problem, options } => (problem, options),
             Input::Body(body) => match wire::decode(&body, &settings.caps) {
+                // Evaluate mode: the job measures the plan its body gives; nothing to solve.
+                Ok(wire::Decoded {
+                    problem,
+                    plan: Some(plan),
+                    ..
+                }) => return Ok(SolutionDto::evaluated(&problem, &plan)),
                 Ok(d) => (Arc::new(d.problem), settings.resolve(d.options)),
                 // The body was valid when it was accepted; a server with smaller caps may
                 // refuse it now.

@@ -16,7 +16,8 @@ use std::time::Duration;
 
 use serde::de::{self, DeserializeSeed, Deserializer, IgnoredAny, MapAccess, SeqAccess, Visitor};
 
-use super::problem::{AgentDto, AlgorithmDto, DistanceDto, EndDto, EndWord, Id, OptionsDto};
+use super::problem::OptionsDto;
+use super::problem::{AgentDto, AlgorithmDto, DistanceDto, EndDto, EndWord, Id, ModeDto};
 use super::problem::{ProblemDto, TaskDto, UnassignedPolicyDto};
 use crate::config::{DEFAULT_MAX_AGENTS, DEFAULT_MAX_TABLE_BYTES, DEFAULT_MAX_TASKS};
 use mtsp_solver::metric::obstacles::{table_bytes, Obstacles};
@@ -67,6 +68,9 @@ impl Default for Caps {
 pub struct Decoded {
     pub problem: Problem,
     pub options: Options,
+    /// Evaluate mode only: the plan to measure (per agent, task indices in visiting order),
+    /// `agents[].route` set aside from the problem, which then carries no route.
+    pub plan: Option<Vec<Vec<usize>>>,
 }
 
 /// Why a body is not a problem: either it is not JSON at all, or it is JSON that does not
@@ -83,6 +87,13 @@ pub enum DecodeError {
 /// CLI and the fuzz targets.
 pub fn decode(body: &[u8], caps: &Caps) -> Result<Decoded, DecodeError> {
     let (dto, faults) = read(body)?;
+    validate(dto, faults, caps).map_err(DecodeError::Invalid)
+}
+
+/// `decode` in `mode`, whatever the body's `options.mode` says (`mtsp solve --evaluate`).
+pub fn decode_in(body: &[u8], caps: &Caps, mode: ModeDto) -> Result<Decoded, DecodeError> {
+    let (mut dto, faults) = read(body)?;
+    dto.options.get_or_insert_with(OptionsDto::default).mode = Some(mode);
     validate(dto, faults, caps).map_err(DecodeError::Invalid)
 }
 
@@ -210,6 +221,11 @@ trait Shape: Sized {
         Self::placeholder()
     }
 
+    fn boolean(self, cx: &mut Faults, at: &At<'_>, v: bool) -> Self::Out {
+        cx.wrong(at, Self::EXPECTED, &v.to_string());
+        Self::placeholder()
+    }
+
     fn seq<'de, A: SeqAccess<'de>>(
         self,
         cx: &mut Faults,
@@ -263,8 +279,7 @@ impl<'de, S: Shape> Visitor<'de> for Read<'_, '_, S> {
     }
 
     fn visit_bool<E: de::Error>(self, v: bool) -> Result<Self::Value, E> {
-        self.cx.wrong(self.at, S::EXPECTED, &v.to_string());
-        Ok(Some(S::placeholder()))
+        Ok(Some(self.shape.boolean(self.cx, self.at, v)))
     }
 
     fn visit_u64<E: de::Error>(self, v: u64) -> Result<Self::Value, E> {
@@ -436,6 +451,22 @@ impl Shape for Count {
 }
 
 #[derive(Clone, Copy)]
+struct Flag;
+
+impl Shape for Flag {
+    type Out = bool;
+    const EXPECTED: &'static str = "true or false";
+
+    fn placeholder() -> bool {
+        true
+    }
+
+    fn boolean(self, _: &mut Faults, _: &At<'_>, v: bool) -> bool {
+        v
+    }
+}
+
+#[derive(Clone, Copy)]
 struct Text;
 
 impl Shape for Text {
@@ -583,6 +614,9 @@ impl Shape for AgentShape {
             "max_distance",
             "max_duration",
             "skills",
+            "route",
+            "locked",
+            "available",
         ]);
         while let Some(i) = keys.next(cx, at, &mut a)? {
             let here = At::Key(at, keys.names[i]);
@@ -601,7 +635,20 @@ impl Shape for AgentShape {
                 8 => out.max_tasks = a.next_value_seed(Read::new(cx, &here, Count))?,
                 9 => out.max_distance = a.next_value_seed(Read::new(cx, &here, Number))?,
                 10 => out.max_duration = a.next_value_seed(Read::new(cx, &here, Number))?,
-                _ => out.skills = a.next_value_seed(Read::new(cx, &here, List(Text)))?,
+                11 => out.skills = a.next_value_seed(Read::new(cx, &here, List(Text)))?,
+                12 => {
+                    // A faulty element keeps its place (with a stand-in id that is never
+                    // looked up: its pointer is at fault), so later positions stay right.
+                    out.route = a
+                        .next_value_seed(Read::new(cx, &here, List(IdShape)))?
+                        .map(|ids| {
+                            ids.into_iter()
+                                .map(|id| id.unwrap_or_else(|| Id::text("")))
+                                .collect()
+                        })
+                }
+                13 => out.locked = a.next_value_seed(Read::new(cx, &here, Count))?,
+                _ => out.available = a.next_value_seed(Read::new(cx, &here, Flag))?,
             }
         }
         keys.require(cx, at, &["depot"]);
@@ -627,7 +674,7 @@ impl Shape for TaskShape {
         mut a: A,
     ) -> Result<TaskDto, A::Error> {
         let mut out = Self::placeholder();
-        let mut keys = Keys::new(&["id", "location", "service", "skills", "agents"]);
+        let mut keys = Keys::new(&["id", "location", "service", "skills", "agents", "agent"]);
         while let Some(i) = keys.next(cx, at, &mut a)? {
             let here = At::Key(at, keys.names[i]);
             match i {
@@ -638,11 +685,12 @@ impl Shape for TaskShape {
                 }
                 2 => out.service = a.next_value_seed(Read::new(cx, &here, Number))?,
                 3 => out.skills = a.next_value_seed(Read::new(cx, &here, List(Text)))?,
-                _ => {
+                4 => {
                     out.agents = a
                         .next_value_seed(Read::new(cx, &here, List(IdShape)))?
                         .map(|ids| ids.into_iter().flatten().collect())
                 }
+                _ => out.agent = a.next_value_seed(Read::new(cx, &here, IdShape))?.flatten(),
             }
         }
         keys.require(cx, at, &["location"]);
@@ -708,6 +756,7 @@ impl Shape for OptionsShape {
             "max_passes",
             "iterations",
             "unassigned",
+            "mode",
         ]);
         while let Some(i) = keys.next(cx, at, &mut a)? {
             let here = At::Key(at, keys.names[i]);
@@ -732,6 +781,20 @@ impl Shape for OptionsShape {
                 3 => o.time_limit_s = a.next_value_seed(Read::new(cx, &here, Number))?,
                 4 => o.max_passes = a.next_value_seed(Read::new(cx, &here, Count))?,
                 5 => o.iterations = a.next_value_seed(Read::new(cx, &here, Count))?,
+                7 => {
+                    o.mode = match a.next_value_seed(Read::new(cx, &here, Text))? {
+                        None => None,
+                        Some(s) => match s.as_str() {
+                            "solve" => Some(ModeDto::Solve),
+                            "evaluate" => Some(ModeDto::Evaluate),
+                            _ if cx.covers(&here.path()) => None,
+                            _ => {
+                                cx.wrong(&here, r#""solve" or "evaluate""#, &found_string(&s));
+                                None
+                            }
+                        },
+                    }
+                }
                 _ => {
                     o.unassigned = match a.next_value_seed(Read::new(cx, &here, Text))? {
                         None => None,
@@ -923,6 +986,11 @@ fn validate(dto: ProblemDto, mut faults: Faults, caps: &Caps) -> Result<Decoded,
 
     let mut rules = Faults::default();
     check_magnitudes(&dto, &mut rules);
+    let mode = dto
+        .options
+        .as_ref()
+        .and_then(|o| o.mode)
+        .unwrap_or_default();
     let options = options(dto.options.clone().unwrap_or_default(), &mut rules);
     let distance = match dto.distance {
         _ if faults.any_under("distance") || rules.any_under("distance") => None,
@@ -959,7 +1027,6 @@ fn validate(dto: ProblemDto, mut faults: Faults, caps: &Caps) -> Result<Decoded,
         .zip(&dto.agents)
         .map(|(id, a)| Agent { id, depot: a.depot })
         .collect();
-    let fleet = fleet(&dto.agents, &dto.tasks, &agents, &options, &mut rules);
     let tasks: Vec<Task> = name(dto.tasks.iter().map(|t| t.id.as_ref()))
         .zip(&dto.tasks)
         .map(|(id, t)| Task {
@@ -967,6 +1034,25 @@ fn validate(dto: ProblemDto, mut faults: Faults, caps: &Caps) -> Result<Decoded,
             location: t.location,
         })
         .collect();
+    let routes = routes(&dto.agents, &tasks, &faults, &mut rules);
+    // Evaluate mode sets the routes aside as the plan: the solver's rules on routes (no task
+    // twice) would refuse what an evaluation reports as violations.
+    let (routes, plan) = match mode {
+        ModeDto::Solve => (routes, None),
+        ModeDto::Evaluate => (
+            vec![None; routes.len()],
+            Some(routes.into_iter().map(Option::unwrap_or_default).collect()),
+        ),
+    };
+    let fleet = fleet(
+        &dto.agents,
+        &dto.tasks,
+        &agents,
+        routes,
+        &options,
+        mode,
+        &mut rules,
+    );
     // Obstacle geometry is checked only on a body with no other fault: a stand-in point could
     // be reported as lying inside a polygon.
     let clean = faults.0.is_empty() && rules.0.is_empty();
@@ -1000,7 +1086,11 @@ fn validate(dto: ProblemDto, mut faults: Faults, caps: &Caps) -> Result<Decoded,
     match built {
         Some(mut problem) if faults.0.is_empty() => {
             problem.set_integer_ids(integer_ids);
-            Ok(Decoded { problem, options })
+            Ok(Decoded {
+                problem,
+                options,
+                plan,
+            })
         }
         _ => Err(refuse(faults)),
     }
@@ -1028,34 +1118,93 @@ where
     })
 }
 
+/// Each agent's `route` as task indices, each element in its place: an id that is no task's
+/// is a fault at its pointer, and it and an element already at fault stand in as `usize::MAX`
+/// (no task), which the solver's own check then reports at the same, covered, pointer.
+fn routes(
+    agent_dtos: &[AgentDto],
+    tasks: &[Task],
+    structural: &Faults,
+    out: &mut Faults,
+) -> Vec<Option<Vec<usize>>> {
+    let ids: std::collections::HashMap<&str, usize> = tasks
+        .iter()
+        .enumerate()
+        .map(|(i, t)| (t.id.as_str(), i))
+        .collect();
+    agent_dtos
+        .iter()
+        .enumerate()
+        .map(|(g, a)| {
+            let route = a.route.as_ref()?;
+            let at = |p: usize| {
+                FieldPath::new()
+                    .key("agents")
+                    .index(g)
+                    .key("route")
+                    .index(p)
+            };
+            Some(
+                route
+                    .iter()
+                    .enumerate()
+                    .map(|(p, id)| match ids.get(id.as_str()) {
+                        _ if structural.covers(&at(p)) => usize::MAX,
+                        Some(&t) => t,
+                        None => {
+                            out.push(at(p), format!("no task has the id {:?}", id.as_str()));
+                            usize::MAX
+                        }
+                    })
+                    .collect(),
+            )
+        })
+        .collect()
+}
+
 /// The fleet fields, if any agent or task has one, with the rules a field decides alone: a
-/// point or its row but not both, indices that fit, allowed agents that exist, and `paper`
-/// refusing them all (its Algorithm 1 has none of them).
+/// point or its row but not both, indices that fit, agents named that exist, and `paper`
+/// refusing all but a warm start (its Algorithm 1 has none of them; the main pipeline, which
+/// it shares with `fast`, starts from routes). `routes` are the agents' routes as indices
+/// (`None` where an agent has none, and everywhere in evaluate mode, whose plan is set aside);
+/// in evaluate mode `locked` is ignored too: it binds a search, and none runs.
 fn fleet(
     agent_dtos: &[AgentDto],
     task_dtos: &[TaskDto],
     agents: &[Agent],
+    routes: Vec<Option<Vec<usize>>>,
     options: &Options,
+    mode: ModeDto,
     out: &mut Faults,
 ) -> Option<Fleet> {
-    let first_agent = agent_dtos.iter().position(AgentDto::has_fleet_fields);
+    let evaluate = mode == ModeDto::Evaluate;
+    let first_agent = agent_dtos.iter().position(|a| match mode {
+        ModeDto::Solve => a.has_fleet_fields(),
+        ModeDto::Evaluate => a.describes_fleet(),
+    });
     let first_task = task_dtos.iter().position(TaskDto::has_fleet_fields);
     if first_agent.is_none() && first_task.is_none() {
         return None;
     }
-    if options.algorithm == Algorithm::Paper {
-        let field = match (first_agent, first_task) {
-            (Some(g), _) => format!("agents[{g}]'s fleet fields"),
-            (None, Some(i)) => format!("tasks[{i}]'s fleet fields"),
-            (None, None) => unreachable!("some fleet field is given"),
+    let searched_agent = agent_dtos
+        .iter()
+        .position(|a| a.describes_fleet() || a.locked.is_some());
+    if options.algorithm == Algorithm::Paper && !evaluate {
+        let field = match (searched_agent, first_task) {
+            (Some(g), _) => Some(format!("agents[{g}]'s fleet fields")),
+            (None, Some(i)) => Some(format!("tasks[{i}]'s fleet fields")),
+            (None, None) => None,
         };
-        out.push(
-            FieldPath::new().key("options").key("algorithm"),
-            format!(
-                "\"paper\" is Algorithm 1 as published and cannot honour {field} (start, end, \
-                 speed, service, limits, skills, agents); use \"fast\""
-            ),
-        );
+        if let Some(field) = field {
+            out.push(
+                FieldPath::new().key("options").key("algorithm"),
+                format!(
+                    "\"paper\" is Algorithm 1 as published and cannot honour {field} (start, \
+                     end, speed, service, limits, skills, agents, locked, available, agent); \
+                     use \"fast\""
+                ),
+            );
+        }
     }
     let index = |v: u64| usize::try_from(v).unwrap_or(usize::MAX);
     let mut specs = Vec::with_capacity(agent_dtos.len());
@@ -1106,7 +1255,12 @@ fn fleet(
             max_distance: a.max_distance,
             max_duration: a.max_duration,
             skills: a.skills.clone().unwrap_or_default(),
-            ..AgentSpec::default()
+            route: routes.get(g).cloned().flatten(),
+            locked: match mode {
+                ModeDto::Solve => a.locked.map_or(0, index),
+                ModeDto::Evaluate => 0,
+            },
+            available: a.available.unwrap_or(true),
         });
     }
     let ids: std::collections::HashMap<&str, usize> = agents
@@ -1135,11 +1289,21 @@ fn fleet(
                 })
                 .collect()
         });
+        let agent = t.agent.as_ref().and_then(|id| match ids.get(id.as_str()) {
+            Some(&g) => Some(g),
+            None => {
+                out.push(
+                    FieldPath::new().key("tasks").index(i).key("agent"),
+                    format!("no agent has the id {:?}", id.as_str()),
+                );
+                None
+            }
+        });
         tasks.push(TaskSpec {
             service: t.service.unwrap_or(0.0),
             skills: t.skills.clone().unwrap_or_default(),
             agents,
-            agent: None,
+            agent,
         });
     }
     Some(Fleet {
@@ -1741,5 +1905,146 @@ mod tests {
         assert_eq!(f.len(), 1);
         assert_eq!(f[0].0, "/options/algorithm");
         assert!(f[0].1.contains("agents[0]"), "{f:?}");
+    }
+
+    const TWO_BY_THREE: &str = r#""agents": [{"id": "a", "depot": [0, 0]}, {"id": 7, "depot": [10, 0]}],
+        "tasks": [{"id": "t", "location": [1, 1]}, {"id": 2, "location": [9, 1]}, {"id": "u", "location": [5, 5]}]"#;
+
+    fn with(agents: &str, tasks: &str, options: &str) -> String {
+        format!(r#"{{"agents": {agents}, "tasks": {tasks}, "options": {options}}}"#)
+    }
+
+    #[test]
+    fn routes_and_pins_map_ids_to_indices() {
+        let d = run(&format!(r#"{{{TWO_BY_THREE}}}"#)
+            .replace(
+                r#""depot": [10, 0]}"#,
+                r#""depot": [10, 0], "route": [2, "u"], "locked": 1}"#,
+            )
+            .replace(
+                r#""location": [1, 1]}"#,
+                r#""location": [1, 1], "agent": "a"}"#,
+            ))
+        .unwrap();
+        let f = d.problem.fleet().expect("fleet fields");
+        assert_eq!(f.agents[1].route, Some(vec![1, 2]));
+        assert_eq!(f.agents[1].locked, 1);
+        assert_eq!(f.agents[0].route, None);
+        assert_eq!(f.tasks[0].agent, Some(0));
+        assert!(d.plan.is_none());
+    }
+
+    #[test]
+    fn a_routes_only_problem_is_a_warm_start_that_paper_takes() {
+        let body = with(
+            r#"[{"depot": [0, 0], "route": ["1", "0"]}]"#,
+            r#"[{"location": [1, 1]}, {"location": [2, 2]}]"#,
+            r#"{"algorithm": "paper"}"#,
+        );
+        let d = run(&body).unwrap();
+        let f = d.problem.fleet().unwrap();
+        assert!(f.only_routes());
+        assert_eq!(f.warm_routes(), [vec![1, 0]]);
+        for field in [r#""locked": 0"#, r#""available": true"#] {
+            let body = body.replace(
+                r#""depot": [0, 0]"#,
+                &format!(r#""depot": [0, 0], {field}"#),
+            );
+            assert_eq!(pointers(&body), ["/options/algorithm"], "{field}");
+        }
+        let pinned = body.replace(
+            r#""location": [1, 1]"#,
+            r#""location": [1, 1], "agent": "0""#,
+        );
+        assert_eq!(pointers(&pinned), ["/options/algorithm"]);
+    }
+
+    #[test]
+    fn unknown_ids_in_routes_and_pins_are_named_at_their_pointer() {
+        let f = faults(&with(
+            r#"[{"id": "a", "depot": [0, 0], "route": ["t", "u", "zz", "t"]}]"#,
+            r#"[{"id": "t", "location": [1, 1]}, {"id": "u", "location": [2, 2], "agent": "b"}]"#,
+            "{}",
+        ));
+        let p: Vec<&str> = f.iter().map(|(p, _)| p.as_str()).collect();
+        // The unknown id keeps its place: the repeat after it is at /3, not /2.
+        assert_eq!(
+            p,
+            ["/agents/0/route/2", "/tasks/1/agent", "/agents/0/route/3"],
+            "{f:?}"
+        );
+        assert!(f[0].1.contains("\"zz\""), "{f:?}");
+        assert!(f[1].1.contains("\"b\""), "{f:?}");
+    }
+
+    #[test]
+    fn the_solvers_plan_rules_reach_the_answer_at_their_pointers() {
+        let cases = [
+            (
+                r#"[{"depot": [0, 0], "route": ["0", "0"]}, {"depot": [1, 1]}]"#,
+                r#"[{"location": [1, 1]}, {"location": [2, 2]}]"#,
+                "/agents/0/route/1",
+            ),
+            (
+                r#"[{"depot": [0, 0], "route": ["0"]}, {"depot": [1, 1], "route": ["1", "0"]}]"#,
+                r#"[{"location": [1, 1]}, {"location": [2, 2]}]"#,
+                "/agents/1/route/1",
+            ),
+            (
+                r#"[{"depot": [0, 0], "route": ["0"], "locked": 2}, {"depot": [1, 1]}]"#,
+                r#"[{"location": [1, 1]}, {"location": [2, 2]}]"#,
+                "/agents/0/locked",
+            ),
+            (
+                r#"[{"depot": [0, 0]}, {"depot": [1, 1], "available": false}]"#,
+                r#"[{"location": [1, 1]}, {"location": [2, 2], "agent": "1"}]"#,
+                "/tasks/1/agent",
+            ),
+            (
+                r#"[{"depot": [0, 0], "available": "no"}]"#,
+                r#"[{"location": [1, 1]}]"#,
+                "/agents/0/available",
+            ),
+            (
+                r#"[{"depot": [0, 0], "locked": -1}]"#,
+                r#"[{"location": [1, 1]}]"#,
+                "/agents/0/locked",
+            ),
+        ];
+        for (agents, tasks, pointer) in cases {
+            assert_eq!(pointers(&with(agents, tasks, "{}")), [pointer], "{agents}");
+        }
+    }
+
+    #[test]
+    fn evaluate_mode_sets_the_routes_aside_as_the_plan() {
+        let agents = r#"[{"depot": [0, 0], "route": ["0", "0"], "locked": 5}, {"depot": [1, 1], "route": ["0"]}]"#;
+        let tasks = r#"[{"location": [1, 1]}, {"location": [2, 2]}]"#;
+        let d = run(&with(agents, tasks, r#"{"mode": "evaluate"}"#)).unwrap();
+        assert_eq!(d.plan, Some(vec![vec![0, 0], vec![0]]));
+        // Nothing else was a fleet field: the problem is today's.
+        assert!(d.problem.fleet().is_none());
+        let d = decode_in(
+            with(agents, tasks, r#"{"mode": "solve"}"#).as_bytes(),
+            &Caps::default(),
+            ModeDto::Evaluate,
+        )
+        .unwrap();
+        assert_eq!(d.plan, Some(vec![vec![0, 0], vec![0]]));
+        // Unknown ids are still refused, and so is a mode that does not exist.
+        let unknown = agents.replace(r#"["0"]"#, r#"["0", "x"]"#);
+        assert_eq!(
+            pointers(&with(&unknown, tasks, r#"{"mode": "evaluate"}"#)),
+            ["/agents/1/route/1"]
+        );
+        assert_eq!(
+            pointers(&with(agents, tasks, r#"{"mode": "check"}"#)),
+            [
+                "/options/mode",
+                "/agents/0/route/1",
+                "/agents/0/locked",
+                "/agents/1/route/0"
+            ]
+        );
     }
 }

@@ -12,9 +12,10 @@ pub mod decode;
 pub mod problem;
 pub mod solution;
 
-pub use decode::{decode, Caps, DecodeError, Decoded};
+pub use decode::{decode, decode_in, Caps, DecodeError, Decoded};
 pub use decode::{MAX_COORDINATE, MAX_ERRORS, MAX_ITERATIONS, MAX_NEIGHBORS, MAX_TIME_LIMIT_S};
 pub use problem::{
-    route_ends, AgentDto, AlgorithmDto, DistanceDto, Id, OptionsDto, ProblemDto, TaskDto,
+    route_ends, AgentDto, AlgorithmDto, DistanceDto, Id, ModeDto, OptionsDto, ProblemDto, TaskDto,
 };
-pub use solution::{PlanDto, ProgressDto, RouteDto, SolutionDto};
+pub use solution::{ChangesDto, CostsDto, PlanDto, ProgressDto, RouteDto, SolutionDto};
+pub use solution::{ReassignedDto, ViolationDto};

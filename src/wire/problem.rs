@@ -157,6 +157,16 @@ pub struct AgentDto {
     pub max_duration: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub skills: Option<Vec<String>>,
+    /// The agent's current plan, as task ids in visiting order: a solve starts from it, an
+    /// evaluation measures it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub route: Option<Vec<Id>>,
+    /// The first `locked` tasks of `route` stay first, in that order, on this agent.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub locked: Option<u64>,
+    /// `false`: the agent takes no task (default true).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub available: Option<bool>,
 }
 
 /// Where a route ends: a point, or `"open"` (at its last task) or `"depot"` (the default).
@@ -174,7 +184,7 @@ pub enum EndWord {
     Depot,
 }
 
-/// A task; `service`, `skills` and `agents` are fleet fields.
+/// A task; `service`, `skills`, `agents` and `agent` are fleet fields.
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct TaskDto {
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -187,12 +197,22 @@ pub struct TaskDto {
     /// The ids of the agents allowed to serve it.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub agents: Option<Vec<Id>>,
+    /// Pinned: the id of the one agent that must serve it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub agent: Option<Id>,
 }
 
 impl AgentDto {
     /// Returns true if any fleet field is given.
     pub fn has_fleet_fields(&self) -> bool {
-        self.start.is_some()
+        self.route.is_some() || self.locked.is_some() || self.describes_fleet()
+    }
+
+    /// Returns true if a fleet field other than `route` and `locked` (the agent's current
+    /// plan) is given: one that says what the agent is or may do.
+    pub fn describes_fleet(&self) -> bool {
+        self.available.is_some()
+            || self.start.is_some()
             || self.start_index.is_some()
             || self.end.is_some()
             || self.end_index.is_some()
@@ -208,7 +228,10 @@ impl AgentDto {
 impl TaskDto {
     /// Returns true if any fleet field is given.
     pub fn has_fleet_fields(&self) -> bool {
-        self.service.is_some() || self.skills.is_some() || self.agents.is_some()
+        self.service.is_some()
+            || self.skills.is_some()
+            || self.agents.is_some()
+            || self.agent.is_some()
     }
 }
 
@@ -230,6 +253,19 @@ pub struct OptionsDto {
     /// Fleet problems: whether a plan may leave tasks out (`"allow"`) or not (`"forbid"`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub unassigned: Option<UnassignedPolicyDto>,
+    /// `solve` (the default) or `evaluate`: measure `agents[].route` as the whole plan.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mode: Option<ModeDto>,
+}
+
+/// What a request asks for: a plan (`solve`), or the costs and violations of the plan its
+/// `agents[].route` give (`evaluate`, which solves nothing).
+#[derive(Clone, Copy, Debug, Default, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum ModeDto {
+    #[default]
+    Solve,
+    Evaluate,
 }
 
 #[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq)]
@@ -325,6 +361,12 @@ impl ProblemDto {
                         a.max_distance = spec.max_distance;
                         a.max_duration = spec.max_duration;
                         a.skills = (!spec.skills.is_empty()).then(|| spec.skills.clone());
+                        a.route = spec
+                            .route
+                            .as_ref()
+                            .map(|r| r.iter().map(|&t| Id::of_task(problem, t)).collect());
+                        a.locked = (spec.locked > 0).then_some(spec.locked as u64);
+                        a.available = (!spec.available).then_some(false);
                     }
                     a
                 })
@@ -343,6 +385,7 @@ impl ProblemDto {
                             .agents
                             .as_ref()
                             .map(|l| l.iter().map(|&g| Id::of_agent(problem, g)).collect());
+                        t.agent = spec.agent.map(|g| Id::of_agent(problem, g));
                     }
                     t
                 })

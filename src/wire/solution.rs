@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 use super::Id;
 use mtsp_solver::Distance;
 use mtsp_solver::Problem;
+use mtsp_solver::{Changes, Costs, Reassigned, Violation};
 use mtsp_solver::{Progress, StopReason};
 use mtsp_solver::{Reason, ReasonCode, Route, RouteDetail, Solution, Stop, Unassigned};
 
@@ -78,7 +79,8 @@ pub struct UnassignedDto {
 
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 pub struct ReasonDto {
-    /// `max_distance`, `max_duration`, `max_tasks`, `skills`, `not_allowed` or `no_room`.
+    /// `max_distance`, `max_duration`, `max_tasks`, `skills`, `not_allowed`, `pinned`,
+    /// `unavailable` or `no_room`.
     pub code: String,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub agent: Option<Id>,
@@ -164,6 +166,99 @@ pub struct SolutionDto {
     /// Fleet problems only: the tasks no route serves, with reasons (empty when all are).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub unassigned: Option<Vec<UnassignedDto>>,
+    /// Warm starts only (some agent has a `route`): the starting plan's costs, as given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub warm_start: Option<CostsDto>,
+    /// Warm starts only: how this plan differs from the starting one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub changes: Option<ChangesDto>,
+    /// Evaluate mode only: every rule the given plan breaks (empty when it breaks none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub violations: Option<Vec<ViolationDto>>,
+}
+
+/// A starting plan's costs, beside the solution's own.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+pub struct CostsDto {
+    pub max_cost: f64,
+    pub total_cost: f64,
+    /// Tasks in no starting route.
+    pub unrouted: usize,
+}
+
+/// The churn the plan asks of a running operation, in the problem's ids.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+pub struct ChangesDto {
+    pub reassigned: Vec<ReassignedDto>,
+    /// Tasks in no starting route that this plan serves.
+    pub inserted: Vec<Id>,
+    /// Agents that keep at least two of their tasks but visit them in another order.
+    pub reordered: Vec<Id>,
+}
+
+/// A task that moved from one agent's route to another's.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+pub struct ReassignedDto {
+    pub task: Id,
+    pub from: Id,
+    pub to: Id,
+}
+
+/// One rule an evaluated plan breaks.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+pub struct ViolationDto {
+    /// `missing`, `repeated`, `max_tasks`, `max_distance`, `max_duration`, `skills`,
+    /// `not_allowed`, `pinned` or `unavailable`.
+    pub code: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub task: Option<Id>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub agent: Option<Id>,
+    pub detail: String,
+}
+
+impl From<Costs> for CostsDto {
+    fn from(c: Costs) -> CostsDto {
+        CostsDto {
+            max_cost: c.max_cost,
+            total_cost: c.total_cost,
+            unrouted: c.unrouted,
+        }
+    }
+}
+
+impl ChangesDto {
+    fn new(problem: &Problem, c: &Changes) -> ChangesDto {
+        let agent = |g: usize| Id::of_agent(problem, g);
+        ChangesDto {
+            reassigned: c
+                .reassigned
+                .iter()
+                .map(|r| ReassignedDto {
+                    task: Id::of_task(problem, r.task),
+                    from: agent(r.from),
+                    to: agent(r.to),
+                })
+                .collect(),
+            inserted: c
+                .inserted
+                .iter()
+                .map(|&t| Id::of_task(problem, t))
+                .collect(),
+            reordered: c.reordered.iter().map(|&g| agent(g)).collect(),
+        }
+    }
+}
+
+impl ViolationDto {
+    fn new(problem: &Problem, v: &Violation) -> ViolationDto {
+        ViolationDto {
+            code: v.code.as_str().to_string(),
+            task: v.task.map(|t| Id::of_task(problem, t)),
+            agent: v.agent.map(|g| Id::of_agent(problem, g)),
+            detail: v.detail.clone(),
+        }
+    }
 }
 
 impl SolutionDto {
@@ -192,7 +287,8 @@ impl SolutionDto {
             lower_bound: s.lower_bound,
             gap: s.gap(),
             convergence: s.convergence.iter().map(ProgressDto::from).collect(),
-            unassigned: problem.fleet().map(|_| {
+            // A warm start alone is solved by the main pipeline, which leaves no task out.
+            unassigned: problem.fleet().filter(|f| !f.only_routes()).map(|_| {
                 s.unassigned
                     .iter()
                     .map(|u| UnassignedDto {
@@ -209,6 +305,26 @@ impl SolutionDto {
                     })
                     .collect()
             }),
+            warm_start: s.warm_start.map(CostsDto::from),
+            changes: s.changes.as_ref().map(|c| ChangesDto::new(problem, c)),
+            violations: None,
+        }
+    }
+
+    /// Evaluate mode's answer: `plan` (per agent, task indices) measured on `problem`, in the
+    /// solution's form, with every rule it breaks under `violations` (a task in no route is a
+    /// `missing` violation there, so `unassigned` is left out).
+    pub fn evaluated(problem: &Problem, plan: &[Vec<usize>]) -> SolutionDto {
+        let e = mtsp_solver::evaluate(problem, plan);
+        SolutionDto {
+            unassigned: None,
+            violations: Some(
+                e.violations
+                    .iter()
+                    .map(|v| ViolationDto::new(problem, v))
+                    .collect(),
+            ),
+            ..SolutionDto::new(problem, &e.solution)
         }
     }
 
@@ -226,21 +342,22 @@ impl SolutionDto {
             .enumerate()
             .map(|(i, t)| (t.id.as_str(), i))
             .collect();
+        let agent_of = |a: &Id| {
+            agent_ix
+                .get(a.as_str())
+                .copied()
+                .ok_or_else(|| format!("unknown agent {a:?}"))
+        };
+        let task_of = |t: &Id| {
+            task_ix
+                .get(t.as_str())
+                .copied()
+                .ok_or_else(|| format!("unknown task {t:?}"))
+        };
         let mut routes = Vec::new();
         for r in &self.routes {
-            let agent = *agent_ix
-                .get(r.agent.as_str())
-                .ok_or_else(|| format!("unknown agent {:?}", r.agent))?;
-            let tasks = r
-                .tasks
-                .iter()
-                .map(|t| {
-                    task_ix
-                        .get(t.as_str())
-                        .copied()
-                        .ok_or_else(|| format!("unknown task {t:?}"))
-                })
-                .collect::<Result<Vec<_>, _>>()?;
+            let agent = agent_of(&r.agent)?;
+            let tasks = r.tasks.iter().map(task_of).collect::<Result<Vec<_>, _>>()?;
             let detail = match (r.distance, r.travel_time, r.service_time, &r.schedule) {
                 (Some(distance), Some(travel_time), Some(service_time), Some(schedule)) => {
                     Some(RouteDetail {
@@ -251,9 +368,7 @@ impl SolutionDto {
                             .iter()
                             .map(|s| {
                                 Ok(Stop {
-                                    task: *task_ix
-                                        .get(s.task.as_str())
-                                        .ok_or_else(|| format!("unknown task {:?}", s.task))?,
+                                    task: task_of(&s.task)?,
                                     arrival: s.arrival,
                                     departure: s.departure,
                                 })
@@ -273,23 +388,14 @@ impl SolutionDto {
         }
         let mut unassigned = Vec::new();
         for u in self.unassigned.iter().flatten() {
-            let task = *task_ix
-                .get(u.task.as_str())
-                .ok_or_else(|| format!("unknown task {:?}", u.task))?;
+            let task = task_of(&u.task)?;
             let mut reasons = Vec::new();
             for r in &u.reasons {
                 let code = CODES
                     .into_iter()
                     .find(|c| c.as_str() == r.code)
                     .ok_or_else(|| format!("unknown reason code {:?}", r.code))?;
-                let agent = match &r.agent {
-                    Some(a) => Some(
-                        *agent_ix
-                            .get(a.as_str())
-                            .ok_or_else(|| format!("unknown agent {a:?}"))?,
-                    ),
-                    None => None,
-                };
+                let agent = r.agent.as_ref().map(agent_of).transpose()?;
                 reasons.push(Reason {
                     code,
                     agent,
@@ -309,8 +415,29 @@ impl SolutionDto {
             convergence: Vec::new(),
             lower_bound: self.lower_bound,
             unassigned,
-            warm_start: None,
-            changes: None,
+            warm_start: self.warm_start.map(|c| Costs {
+                max_cost: c.max_cost,
+                total_cost: c.total_cost,
+                unrouted: c.unrouted,
+            }),
+            changes: match &self.changes {
+                None => None,
+                Some(c) => Some(Changes {
+                    reassigned: c
+                        .reassigned
+                        .iter()
+                        .map(|r| {
+                            Ok(Reassigned {
+                                task: task_of(&r.task)?,
+                                from: agent_of(&r.from)?,
+                                to: agent_of(&r.to)?,
+                            })
+                        })
+                        .collect::<Result<_, String>>()?,
+                    inserted: c.inserted.iter().map(task_of).collect::<Result<_, _>>()?,
+                    reordered: c.reordered.iter().map(agent_of).collect::<Result<_, _>>()?,
+                }),
+            },
         })
     }
 }
