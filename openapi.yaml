@@ -31,7 +31,13 @@ info:
       vertices on one line), and no depot or task lies inside an obstacle;
     - an obstacle `resolution` small enough that its grid over the problem's extent would
       exceed the server's grid or table limit (`--max-table-bytes`);
-    - more agents or tasks than the server's `--max-agents` or `--max-tasks`.
+    - more agents or tasks than the server's `--max-agents` or `--max-tasks`;
+    - re-planning fields (issue 14): a route id that is no task's (`/agents/0/route/2`), a task
+      twice in one route or in two routes (at the later place), `locked` longer than its route
+      or on an unavailable agent (`/agents/1/locked`), a pin (`tasks[].agent`) to an unknown
+      or unavailable agent or against another agent's lock (`/tasks/6/agent`). In
+      `options.mode: "evaluate"` a task repeated or in two routes is not refused: it is
+      reported among the answer's `violations`.
   license:
     name: MIT
     identifier: MIT
@@ -55,6 +61,10 @@ paths:
         server's maximum. Beyond the queue's capacity (counted across replicas), or beyond
         `MTSP_KEY_MAX_ACTIVE` queued and running jobs of one API key, the answer is 429 with
         `Retry-After`.
+
+        With `options.mode: "evaluate"` the job solves nothing: its run measures the plan the
+        body's `agents[].route` give and succeeds at once, its solution being the evaluation
+        (with `violations`), as `POST /v1/solve` would answer it.
 
         With an `Idempotency-Key`, a retry is safe: the same key with the same body answers
         200 with the job the first submission made (same id, same `Location`) for as long as
@@ -92,6 +102,10 @@ paths:
                 $ref: '#/components/examples/ObstacleProblem'
               integerIds:
                 $ref: '#/components/examples/IntegerIdProblem'
+              warmStart:
+                $ref: '#/components/examples/WarmStartProblem'
+              evaluate:
+                $ref: '#/components/examples/EvaluateProblem'
       security:
         - bearerKey: []
         - {}
@@ -560,6 +574,12 @@ paths:
         For problems of at most the server's `sync-max-tasks` tasks (413 beyond: use
         `POST /v1/jobs`). The solve runs on the worker pool with at most half the request
         timeout.
+
+        With `options.mode: "evaluate"` nothing is solved: the plan the `agents[].route` give
+        (an agent without one is idle) is measured as given and answered 200 in the solution's
+        form (its routes, costs and, with fleet fields, schedules) with `violations`, every rule
+        it breaks (an empty list when it breaks none). This is how a dispatcher prices a
+        manual edit.
       requestBody:
         required: true
         content:
@@ -573,12 +593,16 @@ paths:
                 $ref: '#/components/examples/FleetProblem'
               integerIds:
                 $ref: '#/components/examples/IntegerIdProblem'
+              warmStart:
+                $ref: '#/components/examples/WarmStartProblem'
+              evaluate:
+                $ref: '#/components/examples/EvaluateProblem'
       security:
         - bearerKey: []
         - {}
       responses:
         '200':
-          description: The solution.
+          description: The solution; in evaluate mode, the evaluation of the given plan.
           content:
             application/json:
               schema:
@@ -586,6 +610,10 @@ paths:
               examples:
                 solution:
                   $ref: '#/components/examples/Solution'
+                warmStarted:
+                  $ref: '#/components/examples/WarmStartedSolution'
+                evaluation:
+                  $ref: '#/components/examples/Evaluation'
         '400':
           $ref: '#/components/responses/MalformedJson'
         '401':
@@ -777,7 +805,9 @@ components:
         the problem is solved exactly as without them (route cost = length). With any of them a
         route's cost is its duration: distance / speed + Σ service × service_factor. Only the
         `fast` algorithm takes fleet fields (`paper` answers 422 at `/options/algorithm`), and
-        obstacle distances take none yet (422).
+        obstacle distances take none yet (422). A warm start alone (`route` and no other fleet
+        field anywhere) is the exception: it keeps today's result form (cost = length, no
+        `schedule`, no `unassigned`), and `paper` and obstacle distances take it.
       example: {"id": "uav-1", "depot": [0, 0], "start": [4, 1], "end": "open", "speed": 15,
                 "service_factor": 0.5, "max_tasks": 12, "max_distance": 18000,
                 "max_duration": 1500, "skills": ["camera"]}
@@ -849,6 +879,37 @@ components:
             type: string
           description: What the agent can do; a task's `skills` must all be among them.
           example: [camera, thermal]
+        route:
+          type: [array, 'null']
+          items:
+            $ref: '#/components/schemas/Id'
+          description: >-
+            Re-planning. The agent's current plan, task ids in visiting order (tasks done are
+            simply no longer in `tasks`; tasks in no route are free). A solve starts from these
+            routes and never returns a worse plan (more tasks served first, then the makespan,
+            then the total); the solution then carries `warm_start` and `changes`. In evaluate
+            mode they are the whole plan to measure. An id that is no task's is a 422 at its
+            pointer (`/agents/0/route/2`); outside evaluate mode so is a task given twice.
+          example: [pole-17, pole-18]
+        locked:
+          type: [integer, 'null']
+          minimum: 0
+          default: 0
+          description: >-
+            Re-planning. The first `locked` tasks of `route` stay first, in that order, on
+            this agent (already committed). At most the route's length, and 0 on an
+            unavailable agent (else 422 at `/agents/0/locked`). Evaluate mode ignores it: it
+            binds a search, and none runs.
+          example: 1
+        available:
+          type: [boolean, 'null']
+          default: true
+          description: >-
+            Re-planning. `false`: the agent is out of the operation: it takes no task, its
+            route is empty and costs 0, and its unlocked tasks go back to the pool. A solution
+            that leaves a task out because of it gives the reason `unavailable`; an evaluated
+            plan that gives it tasks has an `unavailable` violation.
+          example: false
     Task:
       type: object
       additionalProperties: false
@@ -882,6 +943,17 @@ components:
             Fleet field. The ids of the agents allowed to serve it; an unknown id is a 422 at
             its pointer (`/tasks/2/agents/0`).
           example: [uav-1]
+        agent:
+          description: >-
+            Re-planning, fleet field. Pinned: the id of the one agent that must serve the task,
+            anywhere in its route. An unknown or unavailable agent, or one other than the agent
+            whose locked prefix holds the task, is a 422 at `/tasks/6/agent`. A task left out
+            because of its pin gives the reason `pinned`; an evaluated plan that puts it on
+            another agent has a `pinned` violation.
+          example: uav-2
+          oneOf:
+            - $ref: '#/components/schemas/Id'
+            - type: 'null'
     Options:
       type: object
       description: Every field may be omitted or null for its default.
@@ -934,6 +1006,18 @@ components:
             `unassigned`. Either way an agent whose own start → end leg breaks its limits is a
             422.
           example: allow
+        mode:
+          type: [string, 'null']
+          enum: [solve, evaluate, null]
+          default: solve
+          description: >-
+            `solve`: find a plan (starting from `agents[].route` when given). `evaluate`: solve
+            nothing, and measure the plan the `agents[].route` give (an agent without one is
+            idle): the answer is the solution's form for exactly those routes, with
+            `violations` listing every rule the plan breaks. A task repeated or in two routes
+            is then a violation, not a 422; an unknown id still is a 422. The other options
+            (algorithm, limits, seed) are not used.
+          example: evaluate
     Distance:
       oneOf:
         - type: object
@@ -1279,8 +1363,9 @@ components:
         unassigned:
           type: array
           description: >-
-            Fleet problems only (an empty list when every task is served): the tasks no route
-            serves. A specific code is given only when it is provable, the task being
+            Fleet problems only (an empty list when every task is served; absent for a warm
+            start alone and in evaluate mode, whose `missing` violations say it): the tasks no
+            route serves. A specific code is given only when it is provable, the task being
             infeasible for that agent even alone (one reason per agent then); otherwise a single
             `no_room` reason naming an agent that could serve it alone. The lower bound is
             omitted when a servable task is left out, since it covers every servable task.
@@ -1301,11 +1386,90 @@ components:
                   properties:
                     code:
                       type: string
-                      enum: [max_distance, max_duration, max_tasks, skills, not_allowed, no_room]
+                      enum: [max_distance, max_duration, max_tasks, skills, not_allowed, pinned, unavailable, no_room]
+                      description: >-
+                        `pinned`: the task is pinned to another agent than this one;
+                        `unavailable`: this agent is unavailable.
                     agent:
                       $ref: '#/components/schemas/Id'
                     detail:
                       type: string
+        warm_start:
+          type: object
+          description: >-
+            Warm starts only (some agent has a `route`): the starting plan's costs, measured as
+            given. The solution is never worse by the same rule: no more tasks unrouted, then a
+            makespan no higher, then, at an equal makespan, a total no higher.
+          required: [max_cost, total_cost, unrouted]
+          example: {"max_cost": 9.6, "total_cost": 16.1, "unrouted": 1}
+          properties:
+            max_cost:
+              type: number
+            total_cost:
+              type: number
+            unrouted:
+              type: integer
+              minimum: 0
+              description: Tasks in no starting route.
+        changes:
+          type: object
+          description: >-
+            Warm starts only: how much churn the plan asks of a running operation, against the
+            starting routes, in the caller's ids.
+          required: [reassigned, inserted, reordered]
+          example: {"reassigned": [{"task": "t-3", "from": "uav-1", "to": "uav-2"}],
+                    "inserted": ["t-4"], "reordered": []}
+          properties:
+            reassigned:
+              type: array
+              description: Tasks that were in one agent's route and are now in another's, in task order.
+              items:
+                type: object
+                required: [task, from, to]
+                properties:
+                  task:
+                    $ref: '#/components/schemas/Id'
+                  from:
+                    $ref: '#/components/schemas/Id'
+                  to:
+                    $ref: '#/components/schemas/Id'
+            inserted:
+              type: array
+              description: Tasks that were in no starting route and are now served.
+              items:
+                $ref: '#/components/schemas/Id'
+            reordered:
+              type: array
+              description: Agents that keep at least two of their tasks but visit them in another order.
+              items:
+                $ref: '#/components/schemas/Id'
+        violations:
+          type: array
+          description: >-
+            Evaluate mode only (`options.mode: "evaluate"`; an empty list for a valid plan):
+            every rule the given plan breaks. `missing`: a task in no route (`task`);
+            `repeated`: a task in a second place (`task`, and the `agent` of that place);
+            `max_tasks`, `max_distance`, `max_duration`: a limit of `agent` exceeded; `skills`,
+            `not_allowed`: `agent` may not serve `task`; `pinned`: `task` is on `agent` but
+            pinned to another; `unavailable`: the unavailable `agent` has tasks. An evaluation
+            has `passes` 0, `stop_reason` `converged`, an empty `convergence` and no
+            `lower_bound`.
+          example: [{"code": "missing", "task": "t-4", "detail": "task \"t-4\" is in no route"},
+                    {"code": "repeated", "task": "t-1", "agent": "uav-2",
+                     "detail": "task \"t-1\" is also in the route of agents[0]"}]
+          items:
+            type: object
+            required: [code, detail]
+            properties:
+              code:
+                type: string
+                enum: [missing, repeated, max_tasks, max_distance, max_duration, skills, not_allowed, pinned, unavailable]
+              task:
+                $ref: '#/components/schemas/Id'
+              agent:
+                $ref: '#/components/schemas/Id'
+              detail:
+                type: string
     Health:
       type: object
       required: [status]
@@ -1598,6 +1762,52 @@ components:
             location: [9.0, 8.0]
           - id: t-3
             location: [2.0, 9.0]
+    WarmStartProblem:
+      summary: >-
+        A re-plan: the agents' current routes as the start, t-4 new; the answer is never worse
+        than the start and says what changed.
+      value:
+        agents:
+          - id: uav-1
+            depot: [0.0, 0.0]
+            route: [t-1, t-3, t-2]
+          - id: uav-2
+            depot: [10.0, 10.0]
+            route: []
+        tasks:
+          - id: t-1
+            location: [1.0, 2.0]
+          - id: t-2
+            location: [2.0, 1.0]
+          - id: t-3
+            location: [9.0, 8.0]
+          - id: t-4
+            location: [8.0, 9.0]
+    EvaluateProblem:
+      summary: >-
+        Price a manual edit: uav-1's first task is committed, t-3 is pinned to uav-2, and the
+        plan is measured as given (t-4 is in no route).
+      value:
+        agents:
+          - id: uav-1
+            depot: [0.0, 0.0]
+            route: [t-1, t-2, t-3]
+            locked: 1
+          - id: uav-2
+            depot: [10.0, 10.0]
+            route: []
+        tasks:
+          - id: t-1
+            location: [1.0, 2.0]
+          - id: t-2
+            location: [2.0, 1.0]
+          - id: t-3
+            location: [9.0, 8.0]
+            agent: uav-2
+          - id: t-4
+            location: [8.0, 9.0]
+        options:
+          mode: evaluate
     ObstacleProblem:
       summary: Two robots in a yard with a wall and a shed; each route comes with its path.
       value:
@@ -1733,3 +1943,87 @@ components:
             moves_accepted: 0
             elapsed_ms: 0
             gap: 0.447
+    WarmStartedSolution:
+      summary: The answer to WarmStartProblem (convergence shortened).
+      value:
+        max_cost: 5.8863495173726745
+        total_cost: 11.772699034745349
+        routes:
+          - agent: uav-1
+            tasks: [t-2, t-1]
+            cost: 5.8863495173726745
+          - agent: uav-2
+            tasks: [t-4, t-3]
+            cost: 5.8863495173726745
+        assignment:
+          t-1: uav-1
+          t-2: uav-1
+          t-3: uav-2
+          t-4: uav-2
+        passes: 2
+        moves_accepted: 2
+        elapsed_ms: 0
+        stop_reason: converged
+        lower_bound: 4.47213595499958
+        gap: 0.3162277660168379
+        convergence:
+          - phase: polish
+            pass: 2
+            max_cost: 5.8863495173726745
+            total_cost: 11.772699034745349
+            moves_accepted: 2
+            elapsed_ms: 0
+            gap: 0.3162277660168379
+        warm_start:
+          max_cost: 24.371630891611243
+          total_cost: 24.371630891611243
+          unrouted: 1
+        changes:
+          reassigned:
+            - task: t-3
+              from: uav-1
+              to: uav-2
+          inserted: [t-4]
+          reordered: [uav-1]
+    Evaluation:
+      summary: >-
+        The answer to EvaluateProblem: the plan as given, its schedule (the pin makes it a fleet
+        problem, so costs are durations), and what it breaks.
+      value:
+        max_cost: 25.591371055276845
+        total_cost: 25.591371055276845
+        routes:
+          - agent: uav-1
+            tasks: [t-1, t-2, t-3]
+            cost: 25.591371055276845
+            distance: 25.591371055276845
+            travel_time: 25.591371055276845
+            service_time: 0.0
+            schedule:
+              - {task: t-1, arrival: 2.23606797749979, departure: 2.23606797749979}
+              - {task: t-2, arrival: 3.6502815398728847, departure: 3.6502815398728847}
+              - {task: t-3, arrival: 13.54977647648455, departure: 13.54977647648455}
+          - agent: uav-2
+            tasks: []
+            cost: 0.0
+            distance: 0.0
+            travel_time: 0.0
+            service_time: 0.0
+            schedule: []
+        assignment:
+          t-1: uav-1
+          t-2: uav-1
+          t-3: uav-1
+        passes: 0
+        moves_accepted: 0
+        elapsed_ms: 0
+        stop_reason: converged
+        convergence: []
+        violations:
+          - code: missing
+            task: t-4
+            detail: task "t-4" is in no route
+          - code: pinned
+            task: t-3
+            agent: uav-1
+            detail: task "t-3" is pinned to agents[1]

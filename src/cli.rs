@@ -198,10 +198,23 @@ fn read_json(path: &Path, mode: Option<ModeDto>) -> Result<Decoded, CliError> {
 }
 
 pub fn solve_command(args: SolveArgs) -> Result<(), CliError> {
-    if args.evaluate {
-        return evaluate_command(&args);
+    let ext = args.file.extension().and_then(|e| e.to_str()).unwrap_or("");
+    let json = !matches!(ext, "tsp" | "txt");
+    if args.evaluate && !json {
+        return Err(CliError::Usage(
+            "--evaluate reads a JSON problem: its agents[].route are the plan".into(),
+        ));
     }
-    let (problem, mut options) = load(&args.file, args.agents)?;
+    let (problem, mut options) = if json {
+        let d = read_json(&args.file, args.evaluate.then_some(ModeDto::Evaluate))?;
+        // Evaluate mode, from the flag or from the file's `options.mode`.
+        if let Some(plan) = d.plan {
+            return evaluate(&args, &d.problem, &plan);
+        }
+        (d.problem, d.options)
+    } else {
+        load(&args.file, args.agents)?
+    };
     if let Some(a) = args.algorithm {
         options.algorithm = a.into();
     }
@@ -242,17 +255,9 @@ pub fn solve_command(args: SolveArgs) -> Result<(), CliError> {
 }
 
 /// `mtsp solve --evaluate`: the plan a JSON problem's routes give, measured and judged.
-fn evaluate_command(args: &SolveArgs) -> Result<(), CliError> {
-    let ext = args.file.extension().and_then(|e| e.to_str()).unwrap_or("");
-    if matches!(ext, "tsp" | "txt") {
-        return Err(CliError::Usage(
-            "--evaluate reads a JSON problem: its agents[].route are the plan".into(),
-        ));
-    }
-    let d = read_json(&args.file, Some(ModeDto::Evaluate))?;
-    let plan = d.plan.unwrap_or_default();
-    let dto = SolutionDto::evaluated(&d.problem, &plan);
-    write_solution(args, &d.problem, &dto)?;
+fn evaluate(args: &SolveArgs, problem: &Problem, plan: &[Vec<usize>]) -> Result<(), CliError> {
+    let dto = SolutionDto::evaluated(problem, plan);
+    write_solution(args, problem, &dto)?;
     match dto.violations.as_ref().map_or(0, Vec::len) {
         0 => Ok(()),
         n => Err(CliError::Violations(n)),

@@ -156,6 +156,25 @@ fn evaluate_measures_the_routes_and_exits_3_on_violations() {
     assert_eq!(s["violations"], serde_json::json!([]), "{s}");
     assert_eq!(s["routes"][1]["tasks"], serde_json::json!([12]));
 
+    // The file's own `options.mode` asks for the same without the flag.
+    let with_mode = format!(
+        r#"{}, "options": {{"mode": "evaluate"}}}}"#,
+        plan.strip_suffix('}').unwrap()
+    );
+    let out = solve("mode-plan", &with_mode);
+    assert_eq!(
+        out.status.code(),
+        Some(3),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let s: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(
+        s["routes"][0]["tasks"],
+        serde_json::json!([10, 11, 10]),
+        "{s}"
+    );
+
     // An unknown id is refused as the API refuses it: exit 1, at its pointer.
     let out = evaluate("unknown-plan", &plan.replace("[10, 11, 10]", "[10, 99]"));
     assert_eq!(out.status.code(), Some(1));

@@ -268,15 +268,6 @@ async fn refusal(app: &TestApp, body: &str) -> (u16, Value) {
     (res.status().as_u16(), res.json().await.unwrap())
 }
 
-fn pointers(p: &Value) -> Vec<&str> {
-    p["errors"]
-        .as_array()
-        .unwrap_or_else(|| panic!("no errors in {p}"))
-        .iter()
-        .map(|e| e["pointer"].as_str().unwrap())
-        .collect()
-}
-
 #[tokio::test]
 async fn every_fault_is_reported_at_its_own_pointer() {
     let app = spawn_app().await;

@@ -281,3 +281,13 @@ pub fn assert_valid(problem: &Problem, s: &SolutionDto) {
     let errors = mtsp_solver::check(problem, &sol);
     assert!(errors.is_empty(), "{errors:?}");
 }
+
+/// The pointers of a problem JSON's `errors`, in order.
+pub fn pointers(p: &Value) -> Vec<&str> {
+    p["errors"]
+        .as_array()
+        .unwrap_or_else(|| panic!("no errors in {p}"))
+        .iter()
+        .map(|e| e["pointer"].as_str().unwrap())
+        .collect()
+}

@@ -189,6 +189,31 @@ fn the_response_examples_decode_into_the_response_types() {
     solution
         .to_solution(&problem)
         .expect("the example solution names the example's ids");
+    // The re-planning answers, against their requests.
+    for (answer, request) in [
+        ("WarmStartedSolution", "WarmStartProblem"),
+        ("Evaluation", "EvaluateProblem"),
+    ] {
+        let s: SolutionDto = serde_json::from_value(to_json(&examples[answer]["value"]))
+            .unwrap_or_else(|e| panic!("{answer}: {e}"));
+        let body = serde_json::to_vec(&to_json(&examples[request]["value"])).unwrap();
+        let d = mtsp::wire::decode(&body, &Default::default()).unwrap();
+        let read = s
+            .to_solution(&d.problem)
+            .unwrap_or_else(|e| panic!("{answer}: {e}"));
+        match d.plan {
+            // An evaluation is what evaluating the request's plan answers, up to the time.
+            Some(plan) => {
+                let mut fresh = SolutionDto::evaluated(&d.problem, &plan);
+                fresh.elapsed_ms = s.elapsed_ms;
+                assert_eq!(fresh, s, "{answer}");
+            }
+            None => {
+                assert!(s.warm_start.is_some() && read.changes.is_some(), "{answer}");
+                assert!(mtsp_solver::check(&d.problem, &read).is_empty(), "{answer}");
+            }
+        }
+    }
 }
 
 #[test]

@@ -12,15 +12,6 @@ async fn solve(app: &TestApp, body: &Value) -> (u16, Value) {
     (res.status().as_u16(), res.json().await.unwrap())
 }
 
-fn pointers(p: &Value) -> Vec<&str> {
-    p["errors"]
-        .as_array()
-        .unwrap_or_else(|| panic!("no errors in {p}"))
-        .iter()
-        .map(|e| e["pointer"].as_str().unwrap())
-        .collect()
-}
-
 /// Seven tasks `t0`…`t6` on a line, two agents `a` and `b`, with `agents` and `tasks` fields
 /// merged into each element (by index).
 fn line(agents: &[Value], tasks: &[(usize, Value)], options: Value) -> Value {
