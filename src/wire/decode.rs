@@ -2024,6 +2024,13 @@ mod tests {
         assert_eq!(d.plan, Some(vec![vec![0, 0], vec![0]]));
         // Nothing else was a fleet field: the problem is today's.
         assert!(d.problem.fleet().is_none());
+        // With one, the fleet carries no route or lock, so its repeats are not refused.
+        let fleet = agents.replace(r#""depot": [1, 1]"#, r#""depot": [1, 1], "speed": 2"#);
+        let d = run(&with(&fleet, tasks, r#"{"mode": "evaluate"}"#)).unwrap();
+        assert_eq!(d.plan, Some(vec![vec![0, 0], vec![0]]));
+        let f = d.problem.fleet().expect("speed is a fleet field");
+        assert!(f.agents.iter().all(|a| a.route.is_none() && a.locked == 0));
+        assert_eq!(f.agents[1].speed, 2.0);
         let d = decode_in(
             with(agents, tasks, r#"{"mode": "solve"}"#).as_bytes(),
             &Caps::default(),
