@@ -113,18 +113,23 @@ fn malformed_json_is_reported_as_such() {
     assert!(err.contains("malformed JSON"), "{err}");
 }
 
+/// Asserts the exit status and returns the JSON written to standard output.
+fn exited_with(out: &Output, status: i32) -> serde_json::Value {
+    assert_eq!(
+        out.status.code(),
+        Some(status),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
 #[test]
 fn evaluate_measures_the_routes_and_exits_3_on_violations() {
     let plan = r#"{"agents": [{"id": 1, "depot": [0, 0], "route": [10, 11, 10]}, {"id": 2, "depot": [10, 0], "route": []}],
         "tasks": [{"id": 10, "location": [3, 4]}, {"id": 11, "location": [6, 8]}, {"id": 12, "location": [9, 0]}]}"#;
     let out = evaluate("broken-plan", plan);
-    assert_eq!(
-        out.status.code(),
-        Some(3),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let s: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let s = exited_with(&out, 3);
     let codes: Vec<(&str, &serde_json::Value)> = s["violations"]
         .as_array()
         .unwrap()
@@ -146,13 +151,7 @@ fn evaluate_measures_the_routes_and_exits_3_on_violations() {
     let fixed = plan
         .replace("[10, 11, 10]", "[10, 11]")
         .replace(r#""route": []"#, r#""route": [12]"#);
-    let out = evaluate("good-plan", &fixed);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let s: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let s = exited_with(&evaluate("good-plan", &fixed), 0);
     assert_eq!(s["violations"], serde_json::json!([]), "{s}");
     assert_eq!(s["routes"][1]["tasks"], serde_json::json!([12]));
 
@@ -161,14 +160,7 @@ fn evaluate_measures_the_routes_and_exits_3_on_violations() {
         r#"{}, "options": {{"mode": "evaluate"}}}}"#,
         plan.strip_suffix('}').unwrap()
     );
-    let out = solve("mode-plan", &with_mode);
-    assert_eq!(
-        out.status.code(),
-        Some(3),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let s: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let s = exited_with(&solve("mode-plan", &with_mode), 3);
     assert_eq!(
         s["routes"][0]["tasks"],
         serde_json::json!([10, 11, 10]),

@@ -1,11 +1,12 @@
 //! Decode and solve small problems: whatever the JSON asks for (algorithm, seed, neighbours,
-//! distances, budgets), the solve returns a plan that the independent checker accepts.
+//! distances, budgets), the solve returns a plan that the independent checker accepts; in
+//! evaluate mode, measuring the given plan does not panic either.
 #![no_main]
 
 use std::time::Duration;
 
 use libfuzzer_sys::fuzz_target;
-use mtsp::wire::{decode, Caps, Decoded};
+use mtsp::wire::{decode, Caps, Decoded, SolutionDto};
 use mtsp_solver::{check, solve, Distance, Silent, StopSignal};
 
 /// Small enough for hundreds of solves a second, large enough for every phase to run.
@@ -23,6 +24,7 @@ fuzz_target!(|data: &[u8]| {
     let Ok(Decoded {
         problem,
         mut options,
+        plan,
     }) = decode(data, &caps)
     else {
         return;
@@ -32,6 +34,10 @@ fuzz_target!(|data: &[u8]| {
         if vertices > MAX_POLYGON_VERTICES {
             return;
         }
+    }
+    if let Some(plan) = plan {
+        let _ = SolutionDto::evaluated(&problem, &plan);
+        return;
     }
     // Budgets as asked, but capped: a fuzz run must take milliseconds. One thread keeps a run
     // reproducible from its input (a time limit aside).

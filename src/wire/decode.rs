@@ -762,57 +762,63 @@ impl Shape for OptionsShape {
             let here = At::Key(at, keys.names[i]);
             match i {
                 0 => {
-                    o.algorithm = match a.next_value_seed(Read::new(cx, &here, Text))? {
-                        None => None,
-                        Some(s) => match s.as_str() {
-                            "paper" => Some(AlgorithmDto::Paper),
-                            "fast" => Some(AlgorithmDto::Fast),
-                            // A string of the wrong kind has been reported already.
-                            _ if cx.covers(&here.path()) => None,
-                            _ => {
-                                cx.wrong(&here, r#""paper" or "fast""#, &found_string(&s));
-                                None
-                            }
-                        },
-                    }
+                    let v = a.next_value_seed(Read::new(cx, &here, Text))?;
+                    o.algorithm = word(
+                        cx,
+                        &here,
+                        v,
+                        &[("paper", AlgorithmDto::Paper), ("fast", AlgorithmDto::Fast)],
+                    )
                 }
                 1 => o.neighbors = a.next_value_seed(Read::new(cx, &here, Count))?,
                 2 => o.seed = a.next_value_seed(Read::new(cx, &here, Count))?,
                 3 => o.time_limit_s = a.next_value_seed(Read::new(cx, &here, Number))?,
                 4 => o.max_passes = a.next_value_seed(Read::new(cx, &here, Count))?,
                 5 => o.iterations = a.next_value_seed(Read::new(cx, &here, Count))?,
-                7 => {
-                    o.mode = match a.next_value_seed(Read::new(cx, &here, Text))? {
-                        None => None,
-                        Some(s) => match s.as_str() {
-                            "solve" => Some(ModeDto::Solve),
-                            "evaluate" => Some(ModeDto::Evaluate),
-                            _ if cx.covers(&here.path()) => None,
-                            _ => {
-                                cx.wrong(&here, r#""solve" or "evaluate""#, &found_string(&s));
-                                None
-                            }
-                        },
-                    }
+                6 => {
+                    let v = a.next_value_seed(Read::new(cx, &here, Text))?;
+                    o.unassigned = word(
+                        cx,
+                        &here,
+                        v,
+                        &[
+                            ("forbid", UnassignedPolicyDto::Forbid),
+                            ("allow", UnassignedPolicyDto::Allow),
+                        ],
+                    )
                 }
                 _ => {
-                    o.unassigned = match a.next_value_seed(Read::new(cx, &here, Text))? {
-                        None => None,
-                        Some(s) => match s.as_str() {
-                            "forbid" => Some(UnassignedPolicyDto::Forbid),
-                            "allow" => Some(UnassignedPolicyDto::Allow),
-                            _ if cx.covers(&here.path()) => None,
-                            _ => {
-                                cx.wrong(&here, r#""forbid" or "allow""#, &found_string(&s));
-                                None
-                            }
-                        },
-                    }
+                    let v = a.next_value_seed(Read::new(cx, &here, Text))?;
+                    o.mode = word(
+                        cx,
+                        &here,
+                        v,
+                        &[("solve", ModeDto::Solve), ("evaluate", ModeDto::Evaluate)],
+                    )
                 }
             }
         }
         Ok(o)
     }
+}
+
+/// One of `words`, as read from a string (`None` when absent or null); another string is a
+/// fault that lists them, unless the value was of the wrong kind, which is reported already.
+fn word<T: Copy>(
+    cx: &mut Faults,
+    at: &At<'_>,
+    value: Option<String>,
+    words: &[(&str, T)],
+) -> Option<T> {
+    let s = value?;
+    if let Some(&(_, w)) = words.iter().find(|(name, _)| *name == s) {
+        return Some(w);
+    }
+    if !cx.covers(&at.path()) {
+        let names: Vec<String> = words.iter().map(|(n, _)| format!("{n:?}")).collect();
+        cx.wrong(at, &names.join(" or "), &found_string(&s));
+    }
+    None
 }
 
 /// The distance: its fields are read in any order, then checked against its `type`.
