@@ -2060,4 +2060,23 @@ mod tests {
             ]
         );
     }
+
+    #[test]
+    fn plan_fields_round_trip_through_the_wire_form() {
+        let d = run(r#"{"agents": [{"id": "a", "depot": [0, 0], "route": ["u", "t"], "locked": 1},
+                                   {"id": 7, "depot": [5, 5], "available": false}],
+                        "tasks": [{"id": "t", "location": [1, 1]}, {"id": "u", "location": [2, 2], "agent": "a"},
+                                  {"id": 3, "location": [3, 3]}]}"#)
+        .unwrap();
+        let json = serde_json::to_vec(&ProblemDto::from_problem(&d.problem, None)).unwrap();
+        let back = decode(&json, &Caps::default()).unwrap();
+        assert_eq!(back.problem.fleet(), d.problem.fleet());
+        let f = back.problem.fleet().unwrap();
+        assert_eq!(
+            (f.agents[0].route.clone(), f.agents[0].locked),
+            (Some(vec![1, 0]), 1)
+        );
+        assert!(!f.agents[1].available);
+        assert_eq!(f.tasks[1].agent, Some(0));
+    }
 }
