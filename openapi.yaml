@@ -1259,8 +1259,10 @@ components:
           type: array
           description: >-
             Obstacle problems only (omitted otherwise): the waypoints of the whole route, from
-            the depot through every task in order and back, never entering an obstacle; its
-            length is `cost`. Empty for an idle agent.
+            the agent's start (its depot unless `start` says otherwise) through every task in
+            order to its end (nothing after the last task on an open end), never entering an
+            obstacle; its length is the route's distance (`cost` without fleet fields). Empty for
+            an agent that does not move.
           items:
             type: array
             minItems: 2

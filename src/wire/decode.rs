@@ -973,7 +973,15 @@ fn validate(dto: ProblemDto, mut faults: Faults, caps: &Caps) -> Result<Decoded,
             format!("at most {} tasks are accepted", caps.max_tasks),
         );
     }
-    let nodes = dto.agents.len() + dto.tasks.len();
+    // Separate starts and ends are nodes of the table too.
+    let places: usize = dto
+        .agents
+        .iter()
+        .map(|a| {
+            usize::from(a.start.is_some()) + usize::from(matches!(a.end, Some(EndDto::Point(_))))
+        })
+        .sum();
+    let nodes = dto.agents.len() + dto.tasks.len() + places;
     if matches!(dto.distance, Some(DistanceDto::Obstacles { .. }))
         && table_bytes(nodes) > caps.max_table_bytes
     {

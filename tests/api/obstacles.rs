@@ -73,6 +73,10 @@ async fn the_table_cap_is_a_422_naming_the_distance() {
         .post_json("/v1/jobs", &yard(places(&[[0.0, 8.0], [10.0, 8.0]]), None))
         .await;
     assert_eq!(res.status(), 202, "4 nodes fit in 128 bytes");
+    // A separate start is a node of the table too.
+    let mut started = yard(places(&[[0.0, 8.0], [10.0, 8.0]]), None);
+    started["agents"][0]["start"] = json!([0.0, 9.0]);
+    assert_eq!(pointers(&app, &started).await, ["/distance"]);
 }
 
 #[tokio::test]
