@@ -27,7 +27,7 @@ const CANCEL_WAIT: Duration = Duration::from_secs(2);
 /// The longest `Idempotency-Key` accepted.
 const MAX_KEY_LEN: usize = 255;
 
-fn submit_error(state: &AppState, e: SubmitError) -> ApiError {
+pub(crate) fn submit_error(state: &AppState, e: SubmitError) -> ApiError {
     match e {
         SubmitError::QueueFull => ApiError::QueueFull {
             retry_after_s: state.jobs.retry_after_s(),
@@ -122,7 +122,7 @@ pub async fn create(
     let key = idempotency_key(&headers)?;
     let submitted = state
         .jobs
-        .submit(&owner, &body, &problem, key.as_deref())
+        .submit(&owner, &body, &problem, key.as_deref(), None)
         .await
         .map_err(|e| match submit_error(&state, e) {
             ApiError::KeyReused(_) => ApiError::KeyReused(key.clone().unwrap_or_default()),

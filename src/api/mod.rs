@@ -11,6 +11,7 @@ pub mod health;
 pub mod jobs;
 pub mod page;
 pub mod pictures;
+pub mod replan;
 
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -39,6 +40,7 @@ pub const ROUTES: &[(&str, &str)] = &[
     ("GET", "/v1/jobs/{id}"),
     ("DELETE", "/v1/jobs/{id}"),
     ("POST", "/v1/jobs/{id}/cancel"),
+    ("POST", "/v1/jobs/{id}/replan"),
     ("GET", "/v1/jobs/{id}/events"),
     ("GET", "/v1/jobs/{id}/solution"),
     ("GET", "/v1/jobs/{id}/solution.svg"),
@@ -111,6 +113,7 @@ pub fn router(state: AppState) -> Router {
         .route("/v1/jobs", post(jobs::create).get(jobs::list))
         .route("/v1/jobs/{id}", get(jobs::show).delete(jobs::delete))
         .route("/v1/jobs/{id}/cancel", post(jobs::cancel))
+        .route("/v1/jobs/{id}/replan", post(replan::replan))
         .route("/v1/jobs/{id}/solution", get(jobs::solution))
         .route("/v1/jobs/{id}/solution.svg", get(pictures::solution_svg))
         .route(

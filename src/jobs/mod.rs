@@ -11,6 +11,7 @@ mod hub;
 mod job;
 mod observer;
 mod pool;
+mod resume;
 mod runner;
 mod service;
 pub mod store;
@@ -29,6 +30,7 @@ use mtsp_solver::Solution;
 use mtsp_solver::{Observer, StopSignal};
 
 pub use job::Job;
+pub(crate) use resume::routes_of as plan_routes;
 pub use service::{Jobs, Page, Submission, SubmitError};
 pub use store::{Store, StoreError};
 
@@ -110,6 +112,9 @@ pub struct JobView {
     pub progress: Option<ProgressDto>,
     /// Why the job failed, if it did.
     pub error: Option<String>,
+    /// The job this one re-plans (`POST /v1/jobs/{id}/replan`); absent for other jobs.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parent: Option<JobId>,
 }
 
 /// The solve function the workers call: the real solver, or a stand-in in tests.

@@ -10,6 +10,7 @@ use std::thread::JoinHandle;
 use std::time::Instant;
 
 use super::observer::JobObserver;
+use super::resume;
 use super::{Job, Settings};
 use crate::wire::{self, DecodeError, SolutionDto};
 use mtsp_solver::{Options, Problem};
@@ -21,8 +22,12 @@ pub(crate) enum Input {
         problem: Arc<Problem>,
         options: Options,
     },
-    /// A stored body, decoded on the worker's thread, never on the runtime.
-    Body(Vec<u8>),
+    /// A stored body, decoded on the worker's thread, never on the runtime, with the best plan
+    /// a former run of the job left, which the run starts from.
+    Body {
+        body: Vec<u8>,
+        checkpoint: Option<String>,
+    },
 }
 
 pub(crate) struct Work {
@@ -133,8 +138,14 @@ fn run(settings: &Settings, work: Work) {
     let outcome = catch_unwind(AssertUnwindSafe(|| {
         let (problem, options) = match input {
             Input::Ready { problem, options } => (problem, options),
-            Input::Body(body) => match wire::decode(&body, &settings.caps) {
-                Ok(d) => (Arc::new(d.problem), settings.resolve(d.options)),
+            Input::Body { body, checkpoint } => match wire::decode(&body, &settings.caps) {
+                Ok(d) => {
+                    let problem = match checkpoint {
+                        Some(plan) => resume::resumed(d.problem, &plan),
+                        None => d.problem,
+                    };
+                    (Arc::new(problem), settings.resolve(d.options))
+                }
                 // The body was valid when it was accepted; a server with smaller caps may
                 // refuse it now.
                 Err(DecodeError::Syntax(e)) => return Err(format!("the stored problem: {e}")),

@@ -79,7 +79,10 @@ fn start(inner: &Arc<Inner>, c: Claimed, permit: OwnedSemaphorePermit) {
     let pushed = inner.pool.push(
         Work {
             job: job.clone(),
-            input: Input::Body(c.body),
+            input: Input::Body {
+                body: c.body,
+                checkpoint: c.checkpoint,
+            },
         },
         usize::MAX,
     );

@@ -123,14 +123,15 @@ impl Jobs {
     }
 
     /// Writes a validated job to the store (before the caller answers 202) and wakes the
-    /// dispatcher. `body` is the request as received; `problem` its decoded form, which sizes
-    /// the job for the memory budget.
+    /// dispatcher. `body` is the request as received (or, for a re-plan of `parent`, the
+    /// patched problem); `problem` its decoded form, which sizes the job for the memory budget.
     pub async fn submit(
         &self,
         owner: &Owner,
         body: &[u8],
         problem: &Problem,
         idempotency_key: Option<&str>,
+        parent: Option<JobId>,
     ) -> Result<Submission, SubmitError> {
         if !self.is_accepting() {
             return Err(SubmitError::ShuttingDown);
@@ -151,6 +152,7 @@ impl Jobs {
                 queue_capacity: s.queue_capacity,
                 owner_max_active: s.owner_max_active,
                 ttl: s.ttl,
+                parent,
             })
             .await?;
         match submitted {

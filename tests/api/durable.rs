@@ -766,3 +766,80 @@ async fn three_replicas_starting_together_on_an_empty_database_all_come_up() {
         JobStatus::Succeeded
     );
 }
+
+/// The progress events a server streams for the job after event `after`, up to `done`.
+async fn progress_after(server: &Server, id: &str, after: i64) -> Vec<Value> {
+    let res = server
+        .client
+        .get(server.url(&format!("/v1/jobs/{id}/events")))
+        .header("last-event-id", after.to_string())
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(res.status(), 200);
+    let text = tokio::time::timeout(PATIENCE, res.text())
+        .await
+        .expect("the stream ends with done")
+        .unwrap();
+    text.split("\n\n")
+        .filter(|block| block.lines().any(|l| l == "event: progress"))
+        .filter_map(|block| {
+            let data = block.lines().find_map(|l| l.strip_prefix("data:"))?;
+            serde_json::from_str(data.trim()).ok()
+        })
+        .collect()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn sqlite_sigterm_then_restart_resumes_the_run_from_its_checkpoint() {
+    let _serial = SERIAL.lock().await;
+    let dir = TempDir::new();
+    let db = format!("sqlite:{}", dir.0.join("mtsp.db").display());
+    let mut a = Server::start(&db, &dir.0).await;
+    let (p, job_body) = long_job(8, 3.0);
+    let id = a.submit(&job_body).await;
+    a.wait_solving(&id).await;
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    let status = a.terminate().await;
+    assert!(status.success(), "exit status {status:?}");
+
+    // What A left: the job queued again with its best plan as a checkpoint.
+    let pool = sqlx::SqlitePool::connect(&db).await.unwrap();
+    let row = sqlx::query("SELECT status, last_seq FROM jobs WHERE id = $1")
+        .bind(&id)
+        .fetch_one(&pool)
+        .await
+        .unwrap();
+    assert_eq!(row.get::<String, _>("status"), "queued", "handed back");
+    let last_seq: i64 = row.get("last_seq");
+    let checkpoint = sqlx::query("SELECT final, max_cost FROM job_results WHERE job_id = $1")
+        .bind(&id)
+        .fetch_one(&pool)
+        .await
+        .expect("A's best plan is checkpointed");
+    assert_eq!(checkpoint.get::<i64, _>("final"), 0, "a checkpoint");
+    let checkpoint_max: f64 = checkpoint.get("max_cost");
+    pool.close().await;
+
+    let b = Server::start(&db, &dir.0).await;
+    let resumed = progress_after(&b, &id, last_seq).await;
+    let first = resumed
+        .iter()
+        .find(|p| p["phase"] == "construct")
+        .unwrap_or_else(|| panic!("the resumed run's events: {resumed:?}"));
+    let start = first["max_cost"].as_f64().unwrap();
+    assert!(
+        (start - checkpoint_max).abs() <= 1e-6 * checkpoint_max,
+        "the resumed run starts from {start}, the checkpoint is {checkpoint_max}"
+    );
+    let done = b.wait_final(&id).await;
+    assert_eq!(done.status, JobStatus::Succeeded, "{done:?}");
+    assert_eq!(done.attempts, 2);
+    let solution = b.solution(&id).await;
+    assert_valid(&p, &solution);
+    assert!(
+        solution.max_cost <= checkpoint_max,
+        "final {} against the checkpoint {checkpoint_max}",
+        solution.max_cost
+    );
+}

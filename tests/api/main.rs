@@ -10,5 +10,6 @@ mod memory;
 mod obstacles;
 mod openapi;
 mod pictures;
+mod replan;
 mod router;
 mod shutdown;

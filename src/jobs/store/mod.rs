@@ -74,6 +74,8 @@ pub struct Claimed {
     pub mem_bytes: i64,
     pub agents: usize,
     pub tasks: usize,
+    /// The best plan a former run left (see `best_plan`): the run starts from it.
+    pub checkpoint: Option<String>,
 }
 
 /// A job to write.
@@ -92,6 +94,8 @@ pub struct NewJob<'a> {
     pub owner_max_active: usize,
     /// How long finished jobs live: an idempotency key is remembered as long as its job.
     pub ttl: Duration,
+    /// The job this one re-plans, if it is a re-plan.
+    pub parent: Option<JobId>,
 }
 
 #[derive(Debug)]
@@ -124,6 +128,13 @@ impl Ranked {
     fn better_than(&self, max_cost: f64, total_cost: f64) -> bool {
         (self.max_cost, self.total_cost) < (max_cost, total_cost)
     }
+}
+
+/// The costs at the head of a stored plan's JSON.
+#[derive(serde::Deserialize)]
+struct PlanCosts {
+    max_cost: f64,
+    total_cost: f64,
 }
 
 /// How a run ended.
@@ -186,7 +197,7 @@ const NOW_SQLITE: &str = "CAST((julianday('now') - 2440587.5) * 86400000.0 AS IN
 
 /// The columns `view` reads.
 const VIEW: &str = "id, status, agents, tasks, progress, error, attempts, created_at, \
-                    started_at, finished_at, seq";
+                    started_at, finished_at, seq, parent";
 
 /// Not yet past its time to live (`$ttl` in milliseconds is the query's last parameter).
 const LIVE: &str = "(finished_at IS NULL OR finished_at > {now} - {ttl})";
@@ -362,8 +373,8 @@ impl Store {
             }
             let row = sqlx::query(self.q(
                 "INSERT INTO jobs (id, owner, status, agents, tasks, mem_bytes, idempotency_key, \
-                 request_sha256, run_after, created_at) \
-                 VALUES ($1, $2, 'queued', $3, $4, $5, $6, $7, {now}, {now}) \
+                 request_sha256, parent, run_after, created_at) \
+                 VALUES ($1, $2, 'queued', $3, $4, $5, $6, $7, $8, {now}, {now}) \
                  ON CONFLICT (owner, idempotency_key) DO NOTHING RETURNING {view}"))
                 .bind(j.id.to_string())
                 .bind(j.owner.as_str())
@@ -372,6 +383,7 @@ impl Store {
                 .bind(j.mem_bytes.min(i64::MAX as u64) as i64)
                 .bind(j.idempotency_key)
                 .bind(&j.request_sha256)
+                .bind(j.parent.map(|p| p.to_string()))
                 .fetch_optional(&mut *tx)
                 .await?;
             let Some(row) = row else {
@@ -569,6 +581,39 @@ impl Store {
         })
     }
 
+    /// The job's best plan so far, as JSON with `max_cost`, `total_cost` and `routes`: the
+    /// better of its result (final, or the checkpoint a handed-back run left) and the newest
+    /// plan a run flushed (a running job's, or a crashed one's, which left no checkpoint).
+    pub async fn best_plan(&self, id: JobId) -> Result<Option<String>, StoreError> {
+        with_pool!(&self.db, p => {
+            let result: Option<(f64, f64, String)> = sqlx::query_as(self.q(
+                "SELECT max_cost, total_cost, solution FROM job_results WHERE job_id = $1"))
+                .bind(id.to_string())
+                .fetch_optional(p)
+                .await?;
+            let plan: Option<String> = sqlx::query_scalar(self.q(
+                "SELECT plan FROM job_plans WHERE job_id = $1"))
+                .bind(id.to_string())
+                .fetch_optional(p)
+                .await?;
+            Ok(match (result, plan) {
+                (Some((max_cost, total_cost, solution)), Some(plan)) => {
+                    let ranked = serde_json::from_str::<PlanCosts>(&plan).ok().map(|c| Ranked {
+                        max_cost: c.max_cost,
+                        total_cost: c.total_cost,
+                        json: plan,
+                    });
+                    match ranked {
+                        Some(r) if r.better_than(max_cost, total_cost) => Some(r.json),
+                        _ => Some(solution),
+                    }
+                }
+                (Some((_, _, solution)), None) => Some(solution),
+                (None, plan) => plan,
+            })
+        })
+    }
+
     /// The progress so far: the stored curve once final, else the events held.
     pub async fn curve(&self, id: JobId) -> Result<Vec<ProgressDto>, StoreError> {
         with_pool!(&self.db, p => {
@@ -634,6 +679,7 @@ impl Store {
             return Ok(None);
         };
         let body = self.input(lease.id).await?.unwrap_or_default();
+        let checkpoint = self.best_plan(lease.id).await?;
         Ok(Some(Claimed {
             lease,
             last_seq,
@@ -642,6 +688,7 @@ impl Store {
             mem_bytes,
             agents: agents.max(0) as usize,
             tasks: tasks.max(0) as usize,
+            checkpoint,
         }))
     }
 
@@ -961,6 +1008,7 @@ where
 {
     let id: String = row.try_get("id")?;
     let progress: Option<String> = row.try_get("progress")?;
+    let parent: Option<String> = row.try_get("parent")?;
     let s: String = row.try_get("status")?;
     Ok(JobView {
         id: id
@@ -975,6 +1023,10 @@ where
         attempts: row.try_get::<i64, _>("attempts")?.max(0) as u32,
         progress: progress.and_then(|p| serde_json::from_str(&p).ok()),
         error: row.try_get("error")?,
+        parent: parent
+            .map(|p| p.parse())
+            .transpose()
+            .map_err(|e| sqlx::Error::Decode(format!("parent job id: {e}").into()))?,
     })
 }
 

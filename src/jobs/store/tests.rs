@@ -89,6 +89,7 @@ fn new_job<'a>(owner: &'a Owner, body: &'a [u8], key: Option<&'a str>) -> NewJob
         queue_capacity: 64,
         owner_max_active: 0,
         ttl: TTL,
+        parent: None,
     }
 }
 
