@@ -318,6 +318,114 @@ paths:
           $ref: '#/components/responses/NotFound'
         default:
           $ref: '#/components/responses/Error'
+  /v1/jobs/{id}/replan:
+    parameters:
+      - $ref: '#/components/parameters/JobId'
+    post:
+      tags: [jobs]
+      operationId: replanJob
+      summary: Re-plan a job after what changed since; a new job, warm-started.
+      description: |
+        A new job (`parent`: this job's id) whose problem is this job's stored problem with
+        the patch applied, warm-started from this job's plan: its solution, or its best plan so
+        far while it runs (or after it was stopped). Every field of the patch is optional:
+
+        - `done`, `remove_tasks`: these tasks leave the problem (and every route);
+        - `add_tasks`: tasks (as in a problem) appended, free for any agent;
+        - `positions`: `{agent id: [x, y]}` sets each agent's `start` (where it is now); not
+          for a matrix problem, which names places by row;
+        - `unavailable`: these agents take no task (`available: false`);
+        - `lock_next: n`: the first n tasks of each available agent's route stay first, in that
+          order (its `locked`); a former locked prefix keeps its tasks still to do otherwise;
+        - `options`: merged over the job's options (RFC 7386: `null` removes one).
+
+        Each agent's `route` in the new problem is its route in this job's plan without the
+        tasks that left. The new problem is validated like any submission; a fault the patch
+        caused is named at the patch's pointer (`/positions/uav-2` for a start inside an
+        obstacle, `/add_tasks/0/location`), any other at the new problem's. The job is read
+        from the store, so any replica answers, also after a restart.
+      requestBody:
+        required: false
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/ReplanRequest'
+            examples:
+              dispatch:
+                $ref: '#/components/examples/Replan'
+      security:
+        - bearerKey: []
+        - {}
+      responses:
+        '202':
+          description: Accepted; the new job is stored and queued.
+          headers:
+            Location:
+              description: The new job's URL, `/v1/jobs/{id}`.
+              schema:
+                type: string
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Job'
+              examples:
+                replannedJob:
+                  $ref: '#/components/examples/ReplannedJob'
+        '400':
+          $ref: '#/components/responses/MalformedJson'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '409':
+          description: The job has no plan yet (queued, or failed before its first plan).
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/ProblemDetails'
+              example:
+                type: urn:mtsp:problem:no-solution
+                title: Conflict
+                status: 409
+                detail: job 0b9e4c9e-7d5a-4a4e-9a53-2f0f1b2c3d4e is queued and has no plan yet to re-plan from
+        '415':
+          $ref: '#/components/responses/UnsupportedMediaType'
+        '422':
+          description: >-
+            The patch does not fit the job (`errors` names each entry at fault: an unknown
+            task or agent id, a duplicate new task id, a position inside an obstacle), or the
+            patched problem is not valid.
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/ProblemDetails'
+              example:
+                type: urn:mtsp:problem:invalid-problem
+                title: Unprocessable Entity
+                status: 422
+                detail: 'the body is JSON but not a valid problem: 2 errors'
+                errors:
+                  - pointer: /done/3
+                    message: the job's problem has no task "site-99"
+                  - pointer: /positions/uav-9
+                    message: the job's problem has no agent "uav-9"
+        '429':
+          description: The queue is full, or this API key has as many active jobs as it may.
+          headers:
+            Retry-After:
+              schema:
+                type: integer
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/ProblemDetails'
+              example:
+                type: urn:mtsp:problem:queue-full
+                title: Too Many Requests
+                status: 429
+                detail: the job queue is full; retry in 33 s
+        default:
+          $ref: '#/components/responses/Error'
   /v1/jobs/{id}/events:
     parameters:
       - $ref: '#/components/parameters/JobId'
@@ -1110,8 +1218,8 @@ components:
           minimum: 0
           description: >-
             How many runs of the job have started. More than 1 after its replica crashed or
-            shut down while it ran: it went back to the queue and ran again (from the start;
-            the better of the runs' plans is the solution). A job whose runs were lost 3 times
+            shut down while it ran: it went back to the queue and ran again, starting from the
+            best plan the lost run left (the better of the runs' plans is the solution). A job whose runs were lost 3 times
             is `failed`.
           example: 1
         progress:
@@ -1120,6 +1228,53 @@ components:
             - type: 'null'
         error:
           type: [string, 'null']
+        parent:
+          type: string
+          format: uuid
+          description: >-
+            The job this one re-plans (`POST /v1/jobs/{id}/replan`); absent for a submitted
+            job.
+    ReplanRequest:
+      type: object
+      additionalProperties: false
+      description: What changed since the job was planned; every field is optional.
+      properties:
+        done:
+          type: array
+          description: Ids of tasks done since; they leave the problem.
+          items:
+            $ref: '#/components/schemas/Id'
+        remove_tasks:
+          type: array
+          description: Ids of tasks cancelled; they leave the problem.
+          items:
+            $ref: '#/components/schemas/Id'
+        add_tasks:
+          type: array
+          description: New tasks, as in a problem (their ids must be new).
+          items:
+            type: object
+        positions:
+          type: object
+          description: Agent id → where it is now, `[x, y]` (`[lon, lat]`); its `start`.
+          additionalProperties:
+            type: array
+            items:
+              type: number
+            minItems: 2
+            maxItems: 2
+        unavailable:
+          type: array
+          description: Ids of agents that take no task any more.
+          items:
+            $ref: '#/components/schemas/Id'
+        lock_next:
+          type: integer
+          minimum: 0
+          description: Each available agent keeps its next n tasks first, in order.
+        options:
+          type: object
+          description: Options merged over the job's (RFC 7386; `null` removes one).
     JobList:
       type: object
       required: [jobs, next_cursor]
@@ -1634,6 +1789,33 @@ components:
         attempts: 0
         progress: null
         error: null
+    Replan:
+      summary: Two sites done, one cancelled, one new; a drone moved and one dropped out.
+      value:
+        done: [site-0, site-1]
+        remove_tasks: [site-7]
+        add_tasks:
+          - id: site-20
+            location: [40, 60]
+        positions:
+          uav-1: [12.5, 30]
+        unavailable: [uav-2]
+        lock_next: 1
+        options:
+          time_limit_s: 1
+    ReplannedJob:
+      value:
+        id: 5c1d7a3e-2b4f-4e8a-9c6d-1f2e3a4b5c6d
+        status: queued
+        created_at: '2026-12-13T09:05:00Z'
+        started_at: null
+        finished_at: null
+        agents: 3
+        tasks: 18
+        attempts: 0
+        progress: null
+        error: null
+        parent: 0b9e4c9e-7d5a-4a4e-9a53-2f0f1b2c3d4e
     SucceededJob:
       value:
         id: 0b9e4c9e-7d5a-4a4e-9a53-2f0f1b2c3d4e

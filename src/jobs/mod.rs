@@ -106,7 +106,7 @@ pub struct JobView {
     /// How many tasks the problem has.
     pub tasks: usize,
     /// How many runs of the job have started: more than one after a crash or a shutdown sent
-    /// it back to the queue.
+    /// it back to the queue (each later run starts from the best plan the former left).
     pub attempts: u32,
     /// The latest progress report, once the solve has sent one.
     pub progress: Option<ProgressDto>,

@@ -137,6 +137,10 @@ fn the_request_examples_are_valid_problems() {
             let Some(body) = op.get("requestBody") else {
                 continue;
             };
+            if op["operationId"] == "replanJob" {
+                // A patch, not a problem: the replan tests apply it.
+                continue;
+            }
             for (_, media) in body["content"].as_mapping().unwrap() {
                 for (name, ex) in media["examples"].as_mapping().unwrap() {
                     let value = to_json(&resolve(&spec, ex)["value"]);
@@ -175,7 +179,13 @@ fn the_phase_enum_names_every_phase() {
 fn the_response_examples_decode_into_the_response_types() {
     let spec = spec();
     let examples = &spec["components"]["examples"];
-    for name in ["QueuedJob", "SucceededJob", "CancelledJob", "StoppingJob"] {
+    for name in [
+        "QueuedJob",
+        "SucceededJob",
+        "CancelledJob",
+        "StoppingJob",
+        "ReplannedJob",
+    ] {
         let v = to_json(&examples[name]["value"]);
         serde_json::from_value::<JobView>(v).unwrap_or_else(|e| panic!("{name}: {e}"));
     }
