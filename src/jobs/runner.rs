@@ -76,20 +76,28 @@ fn start(inner: &Arc<Inner>, c: Claimed, permit: OwnedSemaphorePermit) {
             "job claimed"
         )
     });
-    let pushed = inner.pool.push(
-        Work {
-            job: job.clone(),
-            input: Input::Body {
-                body: c.body,
-                checkpoint: c.checkpoint,
+    // A shutdown that began while this claim was reading the job did not see this run (the
+    // job was `running` in the store before the run was in `running` here): it never starts.
+    let pushed = inner.accepting.load(Ordering::SeqCst)
+        && inner.pool.push(
+            Work {
+                job: job.clone(),
+                input: Input::Body {
+                    body: c.body,
+                    checkpoint: c.checkpoint,
+                },
             },
-        },
-        usize::MAX,
-    );
+            usize::MAX,
+        );
     if !pushed {
-        // The workers are closing: the run ends at once and its job goes back.
-        job.request_hand_back();
-        job.finish(Err("the server is shutting down".into()));
+        if inner.store.is_durable() {
+            // The run ends at once and its job goes back.
+            job.request_hand_back();
+            job.finish(Err("the server is shutting down".into()));
+        } else {
+            // As shutdown does with the runs it sees on a store that dies with the process.
+            job.request_cancel();
+        }
     }
     let inner = inner.clone();
     tokio::spawn(async move {
