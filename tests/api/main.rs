@@ -11,5 +11,6 @@ mod obstacles;
 mod openapi;
 mod pictures;
 mod plans;
+mod replan;
 mod router;
 mod shutdown;
