@@ -135,6 +135,11 @@ impl<'a> RunControl<'a> {
     /// ends; returns true if a stop was requested. The deadline does not apply: before the
     /// table there is no solution to return.
     pub fn building(&mut self, rows: usize, total: usize) -> bool {
+        // Once the caller has said stop, it hears nothing more (a slow row, on a loaded box,
+        // would otherwise report again before the build notices).
+        if self.stopped == Some(StopReason::Cancelled) {
+            return true;
+        }
         if rows == 0 || rows == total || self.last_report.elapsed() >= REPORT_EVERY {
             let p = Progress {
                 phase: Phase::Distances,
