@@ -167,6 +167,20 @@ pub(crate) fn run(
             (plan, passes, stopped)
         }
     };
+    let mut plan = plan;
+    if let (Some(given), false) = (&warm_plan, matches!(stopped, Some(StopReason::Cancelled))) {
+        // Keep each task with the agent the operation gave it unless moving it lowered the
+        // makespan: the search also moves tasks to shave the total, which a running operation
+        // pays for in churn.
+        if !matches!(space, Space::Abstract) {
+            // Coordinates say which agents are interchangeable (one depot point, one metric).
+            warm::relabel(&points[..k], &mut plan.tours, given, n);
+        }
+        warm::settle(m, &cands, &mut plan.tours, given, k, n);
+        // Polishing only shortens routes, so the makespan still does not rise.
+        let costs = optimize_all(m, &cands, &mut plan.tours, k + n, Depth::Quick);
+        plan = Plan::new(plan.tours, costs, k + n);
+    }
     let mut solution = finish(m, plan, passes, stopped, watch, lower_bound);
     if let Some(given) = warm_plan {
         let routes: Vec<Route> = given
@@ -184,11 +198,7 @@ pub(crate) fn run(
             })
             .collect();
         solution.warm_start = Some(Costs::of(&routes, n));
-        if !matches!(space, Space::Abstract) {
-            // Coordinates say which agents are interchangeable (one depot point, one metric).
-            warm::relabel(&points[..k], &mut solution.routes, &given, n);
-            solution.total_cost = solution.routes.iter().map(|r| r.cost).sum();
-        }
+
         solution.changes = Some(Changes::between(&given, &solution.routes, n));
     }
     solution

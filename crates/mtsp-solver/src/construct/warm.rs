@@ -5,7 +5,6 @@ use std::collections::HashMap;
 
 use crate::metric::neighbors::Candidates;
 use crate::metric::Metric;
-use crate::model::solution::Route;
 use crate::tour::{at, tour_cost};
 
 /// Tours shorter than this are scanned whole for an insertion; longer ones only next to the
@@ -91,13 +90,102 @@ pub fn build(
     (tours, costs)
 }
 
+/// Moves each task that left its starting agent back to it (at its cheapest place there) when
+/// neither route then exceeds the plan's makespan, and the plan's total stays within that of
+/// a complete `start` if the plan's makespan does not beat the start's (so the result stays no
+/// worse than the start by the lexicographic rule). Each tour is measured exactly after every
+/// move.
+pub fn settle(
+    m: &impl Metric,
+    cands: &Candidates,
+    tours: &mut [Vec<u32>],
+    start: &[Vec<usize>],
+    k: usize,
+    n: usize,
+) {
+    let mut costs: Vec<f64> = (0..k).map(|g| tour_cost(m, g, &tours[g])).collect();
+    let given: Vec<f64> = (0..k)
+        .map(|g| {
+            let tour: Vec<u32> = start.get(g).map_or(Vec::new(), |r| {
+                r.iter()
+                    .filter(|&&t| t < n)
+                    .map(|&t| (k + t) as u32)
+                    .collect()
+            });
+            tour_cost(m, g, &tour)
+        })
+        .collect();
+    let start_max = given.iter().copied().fold(0.0, f64::max);
+    let start_total: f64 = given.iter().sum();
+    let mut before = vec![usize::MAX; k + n];
+    for (g, r) in start.iter().enumerate().take(k) {
+        for &t in r.iter().filter(|&&t| t < n) {
+            before[k + t] = g;
+        }
+    }
+    // A start that leaves tasks out is worse than any complete plan, whatever its costs.
+    let complete = before[k..].iter().all(|&g| g != usize::MAX);
+    let max = costs.iter().copied().fold(0.0, f64::max);
+    let mut route_of = vec![usize::MAX; k + n];
+    for (g, tour) in tours.iter().enumerate() {
+        for &t in tour {
+            route_of[t as usize] = g;
+        }
+    }
+    for t in k..k + n {
+        let (a, r) = (before[t], route_of[t]);
+        if a == usize::MAX || r == usize::MAX || a == r {
+            continue;
+        }
+        let mut from = tours[r].clone();
+        from.retain(|&u| u as usize != t);
+        let from_cost = tour_cost(m, r, &from);
+        let tour = &tours[a];
+        let mut best = (f64::INFINITY, 0);
+        let mut consider = |q: usize| {
+            let (u, v) = (at(tour, a, q), at(tour, a, q + 1));
+            let add = m.dist(u, t) + m.dist(t, v) - m.dist(u, v);
+            if add < best.0 {
+                best = (add, q);
+            }
+        };
+        if tour.len() <= FULL_SCAN_MAX {
+            (0..=tour.len()).for_each(&mut consider);
+        } else {
+            consider(0);
+            consider(tour.len());
+            for &u in cands.tasks(t) {
+                if route_of[u as usize] == a {
+                    if let Some(p) = tour.iter().position(|&x| x == u) {
+                        consider(p);
+                        consider(p + 1);
+                    }
+                }
+            }
+        }
+        let mut to = tour.clone();
+        to.insert(best.1, t as u32);
+        let to_cost = tour_cost(m, a, &to);
+        let total: f64 = costs.iter().sum::<f64>() - costs[a] - costs[r] + to_cost + from_cost;
+        let fits = to_cost <= max && from_cost <= max;
+        let keeps_start = !complete || max < start_max || total <= start_total;
+        if fits && keeps_start {
+            tours[a] = to;
+            tours[r] = from;
+            costs[a] = to_cost;
+            costs[r] = from_cost;
+            route_of[t] = a;
+        }
+    }
+}
+
 /// Gives each route of a warm-started plan to the agent, among those at the same depot, whose
 /// starting route shares most tasks with it. Agents at one depot of a plain problem are
 /// interchangeable, so this changes no cost, but the search (a giant-tour re-cut, a route
 /// exchange) may have swapped whole routes between them, and a dispatcher would read each swap
 /// as every task of both routes changing hands. Greedy on the overlap counts, ties by index.
-pub fn relabel(depots: &[[f64; 2]], routes: &mut [Route], start: &[Vec<usize>], n: usize) {
-    let k = routes.len();
+pub fn relabel(depots: &[[f64; 2]], tours: &mut [Vec<u32>], start: &[Vec<usize>], n: usize) {
+    let k = tours.len();
     let mut before = vec![usize::MAX; n];
     for (g, r) in start.iter().enumerate() {
         for &t in r.iter().filter(|&&t| t < n) {
@@ -115,8 +203,8 @@ pub fn relabel(depots: &[[f64; 2]], routes: &mut [Route], start: &[Vec<usize>], 
     for members in groups.values().filter(|m| m.len() > 1) {
         let mut overlap: HashMap<(usize, usize), usize> = HashMap::new();
         for &r in members {
-            for &t in &routes[r].tasks {
-                let a = before[t];
+            for &t in &tours[r] {
+                let a = before[t as usize - k];
                 if a != usize::MAX && depots[a] == depots[r] {
                     *overlap.entry((r, a)).or_default() += 1;
                 }
@@ -138,25 +226,9 @@ pub fn relabel(depots: &[[f64; 2]], routes: &mut [Route], start: &[Vec<usize>], 
             owner[r] = free.next().expect("as many agents as routes in a group");
         }
     }
-    let mut taken: Vec<Option<Route>> = routes
-        .iter_mut()
-        .map(|r| {
-            Some(std::mem::replace(
-                r,
-                Route {
-                    agent: 0,
-                    tasks: Vec::new(),
-                    cost: 0.0,
-                    path: Vec::new(),
-                    detail: None,
-                },
-            ))
-        })
-        .collect();
-    for r in 0..k {
-        let mut route = taken[r].take().expect("each route once");
-        route.agent = owner[r];
-        routes[owner[r]] = route;
+    let mut taken: Vec<Vec<u32>> = tours.iter_mut().map(std::mem::take).collect();
+    for (r, tour) in taken.iter_mut().enumerate() {
+        tours[owner[r]] = std::mem::take(tour);
     }
 }
 
@@ -164,39 +236,38 @@ pub fn relabel(depots: &[[f64; 2]], routes: &mut [Route], start: &[Vec<usize>], 
 mod tests {
     use super::*;
 
-    fn route(agent: usize, tasks: Vec<usize>, cost: f64) -> Route {
-        Route {
-            agent,
-            tasks,
-            cost,
-            path: Vec::new(),
-            detail: None,
-        }
+    #[test]
+    fn swapped_routes_of_one_depot_go_back_to_their_agents_and_others_stay() {
+        // Agents 0 and 1 share a depot, agent 2 is elsewhere; task t is node 3 + t.
+        let depots = [[0.0, 0.0], [0.0, 0.0], [5.0, 5.0]];
+        let start = vec![vec![0, 1], vec![2, 3], vec![4]];
+        let mut tours = vec![vec![6, 5], vec![3, 4, 8], vec![7]];
+        relabel(&depots, &mut tours, &start, 6);
+        assert_eq!(tours, [vec![3, 4, 8], vec![6, 5], vec![7]]);
+        // Another depot's agent is never swapped in, even with more overlap.
+        let mut tours = vec![vec![7], vec![], vec![3, 4, 5, 6]];
+        relabel(&depots, &mut tours, &start, 6);
+        assert_eq!(tours, [vec![7], vec![], vec![3, 4, 5, 6]]);
     }
 
     #[test]
-    fn swapped_routes_of_one_depot_go_back_to_their_agents_and_others_stay() {
-        // Agents 0 and 1 share a depot, agent 2 is elsewhere.
-        let depots = [[0.0, 0.0], [0.0, 0.0], [5.0, 5.0]];
-        let start = vec![vec![0, 1], vec![2, 3], vec![4]];
-        let mut routes = vec![
-            route(0, vec![3, 2], 7.0),
-            route(1, vec![0, 1, 5], 9.0),
-            route(2, vec![4], 1.0),
-        ];
-        relabel(&depots, &mut routes, &start, 6);
-        assert_eq!(routes[0].tasks, [0, 1, 5]);
-        assert_eq!(routes[0].cost, 9.0);
-        assert_eq!(routes[1].tasks, [3, 2]);
-        assert_eq!(routes[2].tasks, [4]);
-        assert!(routes.iter().enumerate().all(|(g, r)| r.agent == g));
-        // Another depot's agent is never swapped in, even with more overlap.
-        let mut routes = vec![
-            route(0, vec![4], 1.0),
-            route(1, vec![], 0.0),
-            route(2, vec![0, 1, 2, 3], 9.0),
-        ];
-        relabel(&depots, &mut routes, &start, 6);
-        assert_eq!(routes[2].tasks, [0, 1, 2, 3]);
+    fn a_task_moved_only_for_the_total_goes_back_but_one_that_would_raise_the_makespan_stays() {
+        use crate::metric::Euclid;
+        // Depots at x = 0 and x = 10; tasks 0 (node 2) at x = 4 and 1 (node 3) at x = 6.
+        let points = vec![[0.0, 0.0], [10.0, 0.0], [4.0, 0.0], [6.0, 0.0]];
+        let m = Euclid::new(points.clone());
+        let cands = Candidates::planar(&points, 2, 2, 1);
+        // The plan has both on agent 1 (cost 12); the start had task 0 on agent 0, which gives
+        // agent 0 a cost of 8, under the makespan: it goes back.
+        let mut tours = vec![vec![], vec![3, 2]];
+        settle(&m, &cands, &mut tours, &[vec![0], vec![1]], 2, 2);
+        assert_eq!(tours, [vec![2], vec![3]]);
+        // Far away, going back would raise the makespan: it stays.
+        let points = vec![[0.0, 0.0], [10.0, 0.0], [9.0, 0.0], [9.5, 0.0]];
+        let m = Euclid::new(points.clone());
+        let cands = Candidates::planar(&points, 2, 2, 1);
+        let mut tours = vec![vec![], vec![3, 2]];
+        settle(&m, &cands, &mut tours, &[vec![0], vec![1]], 2, 2);
+        assert_eq!(tours, [vec![], vec![3, 2]]);
     }
 }
