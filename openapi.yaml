@@ -996,7 +996,9 @@ components:
             Re-planning. The agent's current plan, task ids in visiting order (tasks done are
             simply no longer in `tasks`; tasks in no route are free). A solve starts from these
             routes and never returns a worse plan (more tasks served first, then the makespan,
-            then the total); the solution then carries `warm_start` and `changes`. In evaluate
+            then the total); on a problem with no other fleet field a task also stays with its
+            agent unless moving it lowers the makespan (a re-plan should not churn for a shorter
+            total); the solution then carries `warm_start` and `changes`. In evaluate
             mode they are the whole plan to measure. An id that is no task's is a 422 at its
             pointer (`/agents/0/route/2`); outside evaluate mode so is a task given twice.
           example: [pole-17, pole-18]
