@@ -59,27 +59,11 @@ pub fn build(
         // (new cost of the route, added length, agent, index)
         let mut best = (f64::INFINITY, f64::INFINITY, 0, 0);
         for &g in &targets {
-            let tour = &tours[g];
-            let mut consider = |q: usize| {
-                let (u, v) = (at(tour, g, q), at(tour, g, q + 1));
-                let add = m.dist(u, t) + m.dist(t, v) - m.dist(u, v);
-                let after = costs[g] + add;
-                if (after, add) < (best.0, best.1) {
-                    best = (after, add, g, q);
-                }
-            };
-            if tour.len() <= FULL_SCAN_MAX {
-                (0..=tour.len()).for_each(&mut consider);
-            } else {
-                consider(0);
-                consider(tour.len());
-                for &u in cands.tasks(t) {
-                    if route_of[u as usize] as usize == g {
-                        let p = pos[u as usize] as usize;
-                        consider(p);
-                        consider(p + 1);
-                    }
-                }
+            let (add, q) = cheapest(m, cands, &tours[g], g, t, |u| {
+                (route_of[u as usize] as usize == g).then(|| pos[u as usize] as usize)
+            });
+            if (costs[g] + add, add) < (best.0, best.1) {
+                best = (costs[g] + add, add, g, q);
             }
         }
         let (_, _, g, q) = best;
@@ -88,6 +72,40 @@ pub fn build(
         costs[g] = tour_cost(m, g, &tours[g]);
     }
     (tours, costs)
+}
+
+/// The cheapest place to insert task node `t` into agent `g`'s `tour`: (added length, index).
+/// A short tour is scanned whole; a long one at its ends and next to `t`'s nearest tasks that
+/// it holds (`place` gives such a task's index in it).
+fn cheapest(
+    m: &impl Metric,
+    cands: &Candidates,
+    tour: &[u32],
+    g: usize,
+    t: usize,
+    place: impl Fn(u32) -> Option<usize>,
+) -> (f64, usize) {
+    let mut best = (f64::INFINITY, 0);
+    let mut consider = |q: usize| {
+        let (u, v) = (at(tour, g, q), at(tour, g, q + 1));
+        let add = m.dist(u, t) + m.dist(t, v) - m.dist(u, v);
+        if add < best.0 {
+            best = (add, q);
+        }
+    };
+    if tour.len() <= FULL_SCAN_MAX {
+        (0..=tour.len()).for_each(&mut consider);
+    } else {
+        consider(0);
+        consider(tour.len());
+        for &u in cands.tasks(t) {
+            if let Some(p) = place(u) {
+                consider(p);
+                consider(p + 1);
+            }
+        }
+    }
+    best
 }
 
 /// Moves each task that left its starting agent back to it (at its cheapest place there) when
@@ -141,28 +159,11 @@ pub fn settle(
         from.retain(|&u| u as usize != t);
         let from_cost = tour_cost(m, r, &from);
         let tour = &tours[a];
-        let mut best = (f64::INFINITY, 0);
-        let mut consider = |q: usize| {
-            let (u, v) = (at(tour, a, q), at(tour, a, q + 1));
-            let add = m.dist(u, t) + m.dist(t, v) - m.dist(u, v);
-            if add < best.0 {
-                best = (add, q);
-            }
-        };
-        if tour.len() <= FULL_SCAN_MAX {
-            (0..=tour.len()).for_each(&mut consider);
-        } else {
-            consider(0);
-            consider(tour.len());
-            for &u in cands.tasks(t) {
-                if route_of[u as usize] == a {
-                    if let Some(p) = tour.iter().position(|&x| x == u) {
-                        consider(p);
-                        consider(p + 1);
-                    }
-                }
-            }
-        }
+        let best = cheapest(m, cands, tour, a, t, |u| {
+            (route_of[u as usize] == a)
+                .then(|| tour.iter().position(|&x| x == u))
+                .flatten()
+        });
         let mut to = tour.clone();
         to.insert(best.1, t as u32);
         let to_cost = tour_cost(m, a, &to);
