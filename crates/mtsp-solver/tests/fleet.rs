@@ -501,26 +501,8 @@ fn limits_leave_out_what_cannot_fit_with_the_provable_reason() {
 
 #[test]
 fn the_checker_catches_broken_limits_skills_schedules_and_splits() {
-    let agents = vec![
-        Agent {
-            id: "a".into(),
-            depot: [0.0, 0.0],
-        },
-        Agent {
-            id: "b".into(),
-            depot: [10.0, 0.0],
-        },
-    ];
-    let tasks = vec![
-        Task {
-            id: "x".into(),
-            location: [1.0, 0.0],
-        },
-        Task {
-            id: "y".into(),
-            location: [9.0, 0.0],
-        },
-    ];
+    let agents = agents_at(&[("a", [0.0, 0.0]), ("b", [10.0, 0.0])]);
+    let tasks = tasks_at(&[("x", [1.0, 0.0]), ("y", [9.0, 0.0])]);
     let fleet = Fleet {
         agents: vec![
             AgentSpec {
@@ -853,4 +835,50 @@ fn a_far_start_counts_in_the_grid_size() {
         found[0].starts_with("distance.resolution: the grid would have"),
         "{found:?}"
     );
+}
+
+#[test]
+fn routes_at_their_task_limit_trade_tasks_by_a_swap() {
+    // Each agent may serve one task and starts with the one beside the other's depot: no
+    // relocation fits a limit, only an exchange helps.
+    let agents = agents_at(&[("a", [0.0, 0.0]), ("b", [10.0, 0.0])]);
+    let tasks = tasks_at(&[("near-b", [9.0, 0.0]), ("near-a", [1.0, 0.0])]);
+    let spec = |route: usize| AgentSpec {
+        max_tasks: Some(1),
+        route: Some(vec![route]),
+        ..AgentSpec::default()
+    };
+    let fleet = Fleet {
+        agents: vec![spec(0), spec(1)],
+        tasks: vec![TaskSpec::default(); 2],
+    };
+    let p = Problem::with_fleet(agents, tasks, Distance::Euclidean, Some(fleet)).unwrap();
+    let s = solve(&p, &Options::default(), &mut Silent, &StopSignal::new());
+    assert!(check(&p, &s).is_empty());
+    assert_eq!(s.routes[0].tasks, vec![1]);
+    assert_eq!(s.routes[1].tasks, vec![0]);
+    assert!((s.max_cost - 2.0).abs() < 1e-9);
+    assert_eq!(s.warm_start.map(|w| w.max_cost), Some(18.0));
+}
+
+/// Agents with these ids at these depots.
+fn agents_at(places: &[(&str, [f64; 2])]) -> Vec<Agent> {
+    places
+        .iter()
+        .map(|&(id, depot)| Agent {
+            id: id.into(),
+            depot,
+        })
+        .collect()
+}
+
+/// Tasks with these ids at these locations.
+fn tasks_at(places: &[(&str, [f64; 2])]) -> Vec<Task> {
+    places
+        .iter()
+        .map(|&(id, location)| Task {
+            id: id.into(),
+            location,
+        })
+        .collect()
 }

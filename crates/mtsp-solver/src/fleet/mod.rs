@@ -14,6 +14,7 @@
 //!   duration, and shortening a route never breaks a limit.
 
 pub(crate) mod bound;
+mod improve;
 mod search;
 
 use std::sync::Arc;
@@ -93,6 +94,11 @@ impl<M: Metric> Metric for Ends<'_, M> {
     /// both ways, and reversing a stretch of tasks costs nothing on a symmetric base.
     fn symmetric(&self) -> bool {
         self.symmetric
+    }
+
+    /// Task nodes are base nodes, so among them this is as symmetric as the base.
+    fn tasks_symmetric(&self) -> bool {
+        self.base.symmetric()
     }
 }
 
@@ -871,5 +877,40 @@ mod tests {
         let same = Ends::new(&base, 2, vec![0, 1], vec![Some(0), Some(1)]);
         assert!(same.symmetric());
         assert_eq!(same.idle(0), 0.0);
+    }
+
+    #[test]
+    fn reversing_tasks_between_a_start_and_a_different_end_costs_only_its_boundary() {
+        use crate::tour::{at, reversal_extra};
+        // One agent at (0,0) ending at (9,9) (node 5); tasks are nodes 1..=4.
+        let pts = vec![
+            [0.0, 0.0],
+            [1.0, 0.0],
+            [2.0, 3.0],
+            [5.0, 1.0],
+            [7.0, 6.0],
+            [9.0, 9.0],
+        ];
+        let base = Euclid::new(pts);
+        let e = Ends::new(&base, 1, vec![0], vec![Some(5)]);
+        assert!(!e.symmetric() && e.tasks_symmetric());
+        let tour = [1u32, 2, 3, 4];
+        // What travelling extended positions from..=to backwards adds, edge by edge.
+        let slow = |from: usize, to: usize| -> f64 {
+            (from..to)
+                .map(|p| {
+                    let (u, v) = (at(&tour, 0, p), at(&tour, 0, p + 1));
+                    e.dist(v, u) - e.dist(u, v)
+                })
+                .sum()
+        };
+        assert_eq!(reversal_extra(&e, &tour, 0, 1, 4), 0.0);
+        assert_eq!(slow(1, 4), 0.0);
+        // With the agent node inside, the start and the end trade places: not free.
+        for (from, to) in [(0, 2), (3, 5), (0, 5)] {
+            let extra = reversal_extra(&e, &tour, 0, from, to);
+            assert!(extra.abs() > 1e-9);
+            assert!((extra - slow(from, to)).abs() < 1e-12);
+        }
     }
 }

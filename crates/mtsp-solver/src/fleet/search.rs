@@ -8,13 +8,11 @@
 //! is then re-optimised and re-checked on exact, recomputed values, so what is stored is always
 //! an exact, feasible plan.
 
-use std::time::Instant;
-
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::{bound, Setting};
+use super::{bound, improve, Setting};
 use crate::metric::neighbors::Candidates;
 use crate::metric::Metric;
 use crate::model::solution::{Changes, Costs, Reason, ReasonCode, Route, Solution, Unassigned};
@@ -22,7 +20,7 @@ use crate::options::Options;
 use crate::plan::objective::{Objective, RouteCosts};
 use crate::progress::control::RunControl;
 use crate::progress::{Phase, StopReason};
-use crate::tour::all::{optimize_all, Depth};
+
 use crate::tour::local::{Seeds, TourOpt};
 use crate::tour::{at, tour_cost};
 
@@ -46,29 +44,21 @@ const MAX_STRING: usize = 10;
 /// The price of a unit of duration above the target, against a unit of total.
 const EXCESS_WEIGHT: f64 = 10.0;
 
-/// The target sits this fraction below the best makespan.
-const TARGET_GAP: f64 = 0.01;
-
-/// Annealing temperatures as fractions of the first makespan.
-const TEMPERATURE_START: f64 = 0.05;
-const TEMPERATURE_END: f64 = 0.0001;
-
-/// Without a new best in this many iterations, the walk restarts from the best; after this
-/// many restarts in a row without one, the phase ends.
-const RESTART_AFTER: u64 = 2000;
-const STALL_RESTARTS: u64 = 200;
-
 /// The state the search mutates: tours with their exact distance, service time and duration,
 /// and the tasks no route serves.
 #[derive(Clone)]
-struct State {
-    tours: Vec<Vec<u32>>,
-    dist: Vec<f64>,
+pub(super) struct State {
+    pub tours: Vec<Vec<u32>>,
+    pub dist: Vec<f64>,
     serv: Vec<f64>,
-    loads: RouteCosts,
+    pub loads: RouteCosts,
     route_of: Vec<u32>,
     pos: Vec<u32>,
-    pool: Vec<u32>,
+    pub pool: Vec<u32>,
+    /// While a step is journaled (`begin`), each route it changes as it was before: (agent,
+    /// tour, distance, service, duration).
+    saved: Vec<(usize, Vec<u32>, f64, f64, f64)>,
+    journal: bool,
 }
 
 impl State {
@@ -83,23 +73,85 @@ impl State {
     fn value(&self) -> (usize, Objective) {
         (self.pool.len(), self.loads.objective())
     }
+
+    pub fn value_better_than(&self, other: &State) -> bool {
+        better(self.value(), other.value())
+    }
+
+    /// Starts journaling the routes a step changes, so that `rollback` can undo it.
+    pub fn begin(&mut self) {
+        self.saved.clear();
+        self.journal = true;
+    }
+
+    /// Keeps what the step did.
+    pub fn commit(&mut self) {
+        self.saved.clear();
+        self.journal = false;
+    }
+
+    /// Undoes the journaled step: every changed route as it was, and the `pool` from before.
+    pub fn rollback(&mut self, pool: Vec<u32>) {
+        let saved = std::mem::take(&mut self.saved);
+        for (g, ..) in &saved {
+            for &t in &self.tours[*g] {
+                self.route_of[t as usize] = u32::MAX;
+            }
+        }
+        for (g, tour, d, sv, cost) in saved {
+            self.tours[g] = tour;
+            self.dist[g] = d;
+            self.serv[g] = sv;
+            self.loads.set(g, cost);
+            self.reindex(g);
+        }
+        self.pool = pool;
+        self.journal = false;
+    }
+
+    /// The journaled routes with their durations before the step.
+    pub fn saved(&self) -> impl Iterator<Item = (usize, f64)> + '_ {
+        self.saved.iter().map(|s| (s.0, s.4))
+    }
+
+    /// Journals route `g` if a step is journaled and it is not yet.
+    fn save(&mut self, g: usize) {
+        if self.journal && !self.saved.iter().any(|s| s.0 == g) {
+            let old = (
+                g,
+                self.tours[g].clone(),
+                self.dist[g],
+                self.serv[g],
+                self.loads.cost(g),
+            );
+            self.saved.push(old);
+        }
+    }
+
+    /// Takes route `g`'s tour out to change it (journaled first); `set_route` puts it back.
+    pub fn take(&mut self, g: usize) -> Vec<u32> {
+        self.save(g);
+        std::mem::take(&mut self.tours[g])
+    }
 }
 
 fn better(a: (usize, Objective), b: (usize, Objective)) -> bool {
     a.0 < b.0 || (a.0 == b.0 && a.1.better_than(&b.1))
 }
 
-struct Search<'s, 'a, M: Metric> {
-    s: &'s Setting<'a, M>,
-    cands: Candidates,
-    opt: TourOpt,
-    targets: Vec<u32>,
-    servable: Vec<bool>,
+/// What every search step reads (the setting, candidate lists, which tasks any agent can
+/// serve) and its own scratch space: one per thread.
+pub(super) struct Search<'s, 'a, M: Metric> {
+    pub s: &'s Setting<'a, M>,
+    pub cands: &'s Candidates,
+    pub opt: TourOpt,
+    pub targets: Vec<u32>,
+    pub servable: &'s [bool],
 }
 
 impl<'s, 'a, M: Metric> Search<'s, 'a, M> {
     /// Distance and service time of tour `tour` of agent `g`, summed in visiting order.
-    fn measure(&self, g: usize, tour: &[u32]) -> (f64, f64) {
+    pub fn measure(&self, g: usize, tour: &[u32]) -> (f64, f64) {
         let d = if tour.is_empty() {
             self.s.ends.idle(g)
         } else {
@@ -114,15 +166,16 @@ impl<'s, 'a, M: Metric> Search<'s, 'a, M> {
     }
 
     /// Re-optimises tour `tour` of agent `g` near `seeds` and returns its exact measures.
-    fn reoptimise(&mut self, g: usize, tour: &mut [u32], seeds: &[u32]) -> (f64, f64) {
+    pub fn reoptimise(&mut self, g: usize, tour: &mut [u32], seeds: &[u32]) -> (f64, f64) {
         if !tour.is_empty() {
             self.opt
-                .optimize(&self.s.ends, &self.cands, g, tour, Seeds::Only(seeds));
+                .optimize(&self.s.ends, self.cands, g, tour, Seeds::Only(seeds));
         }
         self.measure(g, tour)
     }
 
-    fn set_route(&self, st: &mut State, g: usize, tour: Vec<u32>, (d, sv): (f64, f64)) {
+    pub fn set_route(&self, st: &mut State, g: usize, tour: Vec<u32>, (d, sv): (f64, f64)) {
+        st.save(g);
         st.tours[g] = tour;
         st.dist[g] = d;
         st.serv[g] = sv;
@@ -279,8 +332,26 @@ impl<'s, 'a, M: Metric> Search<'s, 'a, M> {
         from.remove(p - 1);
         let mut to = st.tours[g].clone();
         to.insert(q, t as u32);
-        let mf = self.reoptimise(r, &mut from, &[prev as u32, next as u32]);
-        let mt = self.reoptimise(g, &mut to, &[t as u32]);
+        self.apply_pair(
+            st,
+            current,
+            (r, from, &[prev as u32, next as u32]),
+            (g, to, &[t as u32]),
+        )
+    }
+
+    /// Re-optimises the new tours of routes `r` and `g` near their seeds and stores both if the
+    /// exact result keeps their limits and improves on `current`; returns whether it did.
+    fn apply_pair(
+        &mut self,
+        st: &mut State,
+        current: Objective,
+        (r, mut from, seeds_r): (usize, Vec<u32>, &[u32]),
+        (g, mut to, seeds_g): (usize, Vec<u32>, &[u32]),
+    ) -> bool {
+        let mf = self.reoptimise(r, &mut from, seeds_r);
+        let mt = self.reoptimise(g, &mut to, seeds_g);
+        let rules = &self.s.rules;
         let (cf, ct) = (rules.duration(r, mf.0, mf.1), rules.duration(g, mt.0, mt.1));
         if !rules.fits(r, from.len(), mf.0, cf) || !rules.fits(g, to.len(), mt.0, ct) {
             return false;
@@ -291,6 +362,85 @@ impl<'s, 'a, M: Metric> Search<'s, 'a, M> {
         self.set_route(st, r, from, mf);
         self.set_route(st, g, to, mt);
         true
+    }
+
+    /// Exchanges task node `t` with one of its nearest tasks on another route, each taking the
+    /// other's place, if that improves the plan. This is the move a route at its limit needs:
+    /// it can take no task without giving one.
+    fn swap(&mut self, st: &mut State, t: usize) -> bool {
+        let rules = &self.s.rules;
+        let m = &self.s.ends;
+        let r = st.route_of[t] as usize;
+        let p = st.pos[t] as usize + 1;
+        let (pr, nr) = (at(&st.tours[r], r, p - 1), at(&st.tours[r], r, p + 1));
+        let current = st.loads.objective();
+        let mut best: Option<(Objective, usize)> = None;
+        for &u in self.cands.tasks(t) {
+            let u = u as usize;
+            let g = st.route_of[u];
+            if g == u32::MAX || g as usize == r {
+                continue;
+            }
+            let g = g as usize;
+            if !rules.may_serve(g, t) || !rules.may_serve(r, u) {
+                continue;
+            }
+            let q = st.pos[u] as usize + 1;
+            let (pg, ng) = (at(&st.tours[g], g, q - 1), at(&st.tours[g], g, q + 1));
+            let d_r = st.dist[r] - m.dist(pr, t) - m.dist(t, nr) + m.dist(pr, u) + m.dist(u, nr);
+            let d_g = st.dist[g] - m.dist(pg, u) - m.dist(u, ng) + m.dist(pg, t) + m.dist(t, ng);
+            let sv_r = st.serv[r] - rules.serve(r, t) + rules.serve(r, u);
+            let sv_g = st.serv[g] - rules.serve(g, u) + rules.serve(g, t);
+            let (c_r, c_g) = (rules.duration(r, d_r, sv_r), rules.duration(g, d_g, sv_g));
+            if !rules.fits(r, st.tours[r].len(), d_r, c_r)
+                || !rules.fits(g, st.tours[g].len(), d_g, c_g)
+            {
+                continue;
+            }
+            let obj = st.loads.after(r, c_r, g, c_g);
+            let worth = obj.better_than(&current)
+                || (obj.max <= current.max * (1.0 + TRIAL_SLACK)
+                    && obj.total - current.total < TRIAL_SLACK * (c_r + c_g));
+            if worth && best.is_none_or(|(b, _)| obj.better_than(&b)) {
+                best = Some((obj, u));
+            }
+        }
+        let Some((_, u)) = best else {
+            return false;
+        };
+        let g = st.route_of[u] as usize;
+        let q = st.pos[u] as usize;
+        let mut from = st.tours[r].clone();
+        from[p - 1] = u as u32;
+        let mut to = st.tours[g].clone();
+        to[q] = t as u32;
+        self.apply_pair(st, current, (r, from, &[u as u32]), (g, to, &[t as u32]))
+    }
+
+    /// Relocates task node `t`, or failing that swaps it; returns whether the plan changed.
+    fn shift(&mut self, st: &mut State, t: usize) -> bool {
+        st.route_of[t] != u32::MAX && (self.relocate(st, t) || self.swap(st, t))
+    }
+
+    /// Passes of relocations and swaps over the free tasks, at most `passes`, until one changes
+    /// nothing: the improvement phase's descent from each shared best.
+    pub fn local_search(&mut self, st: &mut State, passes: u32) -> bool {
+        let k = self.s.k;
+        let mut changed = false;
+        for _ in 0..passes {
+            let mut moved = false;
+            for t in k..k + self.s.n {
+                if self.s.is_free(t) && self.shift(st, t) {
+                    moved = true;
+                }
+            }
+            changed |= moved;
+            if !moved {
+                break;
+            }
+        }
+        st.loads.resum();
+        changed
     }
 
     /// Passes of pool insertions and relocations until one changes nothing or time is up.
@@ -327,7 +477,7 @@ impl<'s, 'a, M: Metric> Search<'s, 'a, M> {
                         return (pass, Some(reason));
                     }
                 }
-                if st.route_of[t as usize] != u32::MAX && self.relocate(st, t as usize) {
+                if self.shift(st, t as usize) {
                     moved += 1;
                 }
             }
@@ -344,7 +494,12 @@ impl<'s, 'a, M: Metric> Search<'s, 'a, M> {
     }
 
     /// Removes strings of tasks near a random seed into `removed`; returns the routes touched.
-    fn ruin(&mut self, st: &mut State, rng: &mut ChaCha8Rng, removed: &mut Vec<u32>) -> Vec<usize> {
+    pub fn ruin(
+        &mut self,
+        st: &mut State,
+        rng: &mut ChaCha8Rng,
+        removed: &mut Vec<u32>,
+    ) -> Vec<usize> {
         let k = self.s.k;
         let n = self.s.n;
         let longest = &st.tours[st.loads.argmax()];
@@ -373,7 +528,7 @@ impl<'s, 'a, M: Metric> Search<'s, 'a, M> {
             let lo = at_pos.saturating_sub(l - 1);
             let hi = at_pos.min(len - l);
             let start = rng.random_range(lo..=hi);
-            let mut tour = std::mem::take(&mut st.tours[r]);
+            let mut tour = st.take(r);
             for t in tour.drain(start..start + l) {
                 st.route_of[t as usize] = u32::MAX;
                 removed.push(t);
@@ -387,7 +542,7 @@ impl<'s, 'a, M: Metric> Search<'s, 'a, M> {
 
     /// Reinserts `removed` (and the pool) where each costs least, a route pushed past `target`
     /// paying `EXCESS_WEIGHT` per unit; a task that fits nowhere goes to the pool.
-    fn recreate(
+    pub fn recreate(
         &mut self,
         st: &mut State,
         rng: &mut ChaCha8Rng,
@@ -431,7 +586,7 @@ impl<'s, 'a, M: Metric> Search<'s, 'a, M> {
             }
             match best {
                 Some((_, g, q)) => {
-                    let mut tour = std::mem::take(&mut st.tours[g]);
+                    let mut tour = st.take(g);
                     tour.insert(q, t as u32);
                     let measured = self.measure(g, &tour);
                     self.set_route(st, g, tour, measured);
@@ -474,100 +629,6 @@ impl<'s, 'a, M: Metric> Search<'s, 'a, M> {
             .ends
             .dist(self.cands.depots(t - self.s.k)[0] as usize, t)
     }
-
-    /// Ruin and recreate with annealing from `st` until the budget ends; returns the best.
-    fn improve(
-        &mut self,
-        mut st: State,
-        rng: &mut ChaCha8Rng,
-        options: &Options,
-        watch: &mut RunControl,
-        pass0: u32,
-        lower_bound: f64,
-    ) -> (State, Option<StopReason>, u32) {
-        if self.s.n < 2 {
-            return (st, None, 0);
-        }
-        let start = Instant::now();
-        let span = watch.deadline().map(|d| d.saturating_duration_since(start));
-        let mut best = st.clone();
-        let scale = st.loads.max().max(f64::MIN_POSITIVE);
-        let (t0, t1) = (TEMPERATURE_START * scale, TEMPERATURE_END * scale);
-        let mut iterations = 0u64;
-        let mut since_best = 0u64;
-        let mut restarts = 0u64;
-        let mut epochs = 0u32;
-        let at_bound = |x: &State| x.pool.is_empty() && x.loads.max() <= lower_bound * (1.0 + 1e-9);
-        if at_bound(&best) {
-            return (best, Some(StopReason::LowerBound), 0);
-        }
-        let reason = loop {
-            if options.iterations.is_some_and(|cap| iterations >= cap) {
-                break Some(StopReason::Iterations);
-            }
-            if iterations % 256 == 0 {
-                epochs += 1;
-                if let Some(r) = watch.tick(Phase::Improve, pass0 + epochs, &best.loads) {
-                    break Some(r);
-                }
-            }
-            let fraction = match (span, options.iterations) {
-                (Some(s), _) => start.elapsed().as_secs_f64() / s.as_secs_f64().max(1e-9),
-                (None, Some(cap)) => iterations as f64 / cap.max(1) as f64,
-                _ => 1.0,
-            }
-            .clamp(0.0, 1.0);
-            let temperature = t0 * (t1 / t0).powf(fraction);
-            iterations += 1;
-            let before = st.clone();
-            let target = best.loads.max() * (1.0 - TARGET_GAP);
-            let mut removed = Vec::new();
-            let mut touched = self.ruin(&mut st, rng, &mut removed);
-            self.recreate(&mut st, rng, removed, target, &mut touched);
-            for &g in &touched {
-                let mut tour = std::mem::take(&mut st.tours[g]);
-                let seeds = tour.clone();
-                let measured = self.reoptimise(g, &mut tour, &seeds);
-                self.set_route(&mut st, g, tour, measured);
-            }
-            let score = |x: &State| -> f64 {
-                x.loads
-                    .costs()
-                    .iter()
-                    .map(|&c| (c - target).max(0.0) + 0.01 * c)
-                    .sum()
-            };
-            let worse_pool = st.pool.len() > before.pool.len();
-            let delta = score(&st) - score(&before);
-            let threshold = -temperature * rng.random::<f64>().max(f64::MIN_POSITIVE).ln();
-            let accepted = !worse_pool && (st.pool.len() < before.pool.len() || delta < threshold);
-            if !accepted {
-                st = before;
-            } else if better(st.value(), best.value()) {
-                st.loads.resum();
-                best = st.clone();
-                since_best = 0;
-                restarts = 0;
-                watch.moves += 1;
-                let _ =
-                    watch.milestone_plan(Phase::Improve, pass0 + epochs, &best.loads, &best.tours);
-                if at_bound(&best) {
-                    break Some(StopReason::LowerBound);
-                }
-                continue;
-            }
-            since_best += 1;
-            if since_best >= RESTART_AFTER {
-                since_best = 0;
-                restarts += 1;
-                st = best.clone();
-                if restarts >= STALL_RESTARTS {
-                    break Some(StopReason::Stalled);
-                }
-            }
-        };
-        (best, reason, epochs)
-    }
 }
 
 /// Runs the fleet pipeline (for either algorithm: the service refuses `paper` with fleet
@@ -598,10 +659,10 @@ pub(crate) fn run<M: Metric>(
     watch.set_lower_bound(Some(lower_bound));
     let mut search = Search {
         s,
-        cands,
+        cands: &cands,
         opt: TourOpt::new(k + n),
         targets: Vec::new(),
-        servable,
+        servable: &servable,
     };
     let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
 
@@ -619,6 +680,8 @@ pub(crate) fn run<M: Metric>(
         route_of: vec![u32::MAX; k + n],
         pos: vec![u32::MAX; k + n],
         pool: Vec::new(),
+        saved: Vec::new(),
+        journal: false,
     };
     if let Some(warm) = &warm {
         search.start_from(&mut st, warm);
@@ -643,22 +706,16 @@ pub(crate) fn run<M: Metric>(
     watch.milestone_plan(Phase::Construct, 0, &st.loads, &st.tours);
     let (mut passes, mut stopped) = search.descend(&mut st, &mut rng, &mut watch);
     if stopped.is_none() && (options.time_limit.is_some() || options.iterations.is_some()) {
+        // The improvement starts from the polished plan, as the main pipeline's does.
+        improve::polish(&search, &mut st);
         let (best, reason, epochs) =
-            search.improve(st, &mut rng, options, &mut watch, passes, lower_bound);
+            improve::improve(&search, st, options, &mut watch, passes, lower_bound);
         st = best;
         stopped = reason;
         passes = passes.saturating_add(epochs);
     }
     if !matches!(stopped, Some(StopReason::Cancelled)) {
-        let mut tours = st.tours.clone();
-        optimize_all(&s.ends, &search.cands, &mut tours, k + n, Depth::Deep);
-        for (g, tour) in tours.into_iter().enumerate() {
-            let (d, sv) = search.measure(g, &tour);
-            // Shorter is never worse, but keep the stored route if rounding says otherwise.
-            if d < st.dist[g] {
-                search.set_route(&mut st, g, tour, (d, sv));
-            }
-        }
+        improve::polish(&search, &mut st);
     }
     finish(s, &search, st, passes, stopped, watch, lower_bound, warm)
 }

@@ -361,7 +361,12 @@ pub fn improve<M: Metric>(
 }
 
 /// How far through the phase a worker is, from 0 to 1, by time or by iterations.
-fn schedule(start: Instant, span: Option<Duration>, iterations: u64, cap: Option<u64>) -> f64 {
+pub(crate) fn schedule(
+    start: Instant,
+    span: Option<Duration>,
+    iterations: u64,
+    cap: Option<u64>,
+) -> f64 {
     let by_time = span.map_or(0.0, |s| {
         start.elapsed().as_secs_f64() / s.as_secs_f64().max(1e-9)
     });

@@ -106,6 +106,13 @@ pub trait Metric: Sync {
     /// Returns true if and only if `dist(a, b) == dist(b, a)` for all nodes, which lets the
     /// search reverse route segments at no cost.
     fn symmetric(&self) -> bool;
+
+    /// Whether reversing a stretch of tasks (never a depot) changes only the two edges at its
+    /// ends: true when the distances among tasks are symmetric, even if those into or out of a
+    /// depot are not (a fleet agent's start and end differ).
+    fn tasks_symmetric(&self) -> bool {
+        self.symmetric()
+    }
 }
 
 /// Euclidean distances computed when asked: O(k + n) memory at any size.

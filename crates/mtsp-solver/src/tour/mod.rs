@@ -37,7 +37,8 @@ pub(crate) fn at(tour: &[u32], depot: usize, e: usize) -> usize {
 }
 
 /// The cost of travelling the nodes at extended positions `from..=to` backwards minus forwards:
-/// what reversing that stretch adds on an asymmetric metric (always 0 on a symmetric one).
+/// what reversing that stretch adds on an asymmetric metric (always 0 when the distances among
+/// tasks are symmetric and the stretch holds tasks only).
 pub(crate) fn reversal_extra(
     m: &impl Metric,
     tour: &[u32],
@@ -45,7 +46,8 @@ pub(crate) fn reversal_extra(
     from: usize,
     to: usize,
 ) -> f64 {
-    if m.symmetric() {
+    let depot_inside = from == 0 || to > tour.len();
+    if m.symmetric() || (m.tasks_symmetric() && !depot_inside) {
         return 0.0;
     }
     let mut extra = 0.0;
