@@ -358,6 +358,23 @@ paths:
         caused is named at the patch's pointer (`/positions/uav-2` for a start inside an
         obstacle, `/add_tasks/0/location`), any other at the new problem's. The job is read
         from the store, so any replica answers, also after a restart.
+
+        With an `Idempotency-Key`, a retry is safe: the same key with the same job id and the
+        same patch answers 200 with the re-plan the first request made, even if this job's
+        plan has moved on since; the same key with another patch or job is a 422.
+      parameters:
+        - name: Idempotency-Key
+          in: header
+          required: false
+          description: >-
+            A client's unique key for this re-plan: a string of up to 255 printable ASCII
+            characters, bare or as an RFC 8941 string (`"…"`).
+          schema:
+            type: string
+            minLength: 1
+            maxLength: 255
+            pattern: '^[\x21-\x7E]([\x20-\x7E]*[\x21-\x7E])?$'
+          example: replan-4711-3
       requestBody:
         required: false
         content:
@@ -371,6 +388,19 @@ paths:
         - bearerKey: []
         - {}
       responses:
+        '200':
+          description: >-
+            A retry: the `Idempotency-Key`, job and patch of an earlier re-plan; its job, as it
+            is now.
+          headers:
+            Location:
+              description: The job's URL, `/v1/jobs/{id}`.
+              schema:
+                type: string
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Job'
         '202':
           description: Accepted; the new job is stored and queued.
           headers:
@@ -408,7 +438,8 @@ paths:
           description: >-
             The patch does not fit the job (`errors` names each entry at fault: an unknown
             task or agent id, a duplicate new task id, a position inside an obstacle), or the
-            patched problem is not valid.
+            patched problem is not valid, or (`idempotency-key-reused`) the `Idempotency-Key`
+            was sent before with another patch or job.
           content:
             application/problem+json:
               schema:

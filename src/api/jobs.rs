@@ -86,7 +86,7 @@ pub async fn problem_of(state: &AppState, job: &JobView) -> Result<mtsp_solver::
 
 /// The `Idempotency-Key` header: up to 255 printable ASCII characters, bare or as an RFC 8941
 /// string (`"…"`, whose quotes are not part of the key).
-fn idempotency_key(headers: &HeaderMap) -> Result<Option<String>, ApiError> {
+pub(super) fn idempotency_key(headers: &HeaderMap) -> Result<Option<String>, ApiError> {
     let Some(value) = headers.get("idempotency-key") else {
         return Ok(None);
     };
@@ -122,7 +122,7 @@ pub async fn create(
     let key = idempotency_key(&headers)?;
     let submitted = state
         .jobs
-        .submit(&owner, &body, &problem, key.as_deref(), None)
+        .submit(&owner, &body, &body, &problem, key.as_deref(), None)
         .await
         .map_err(|e| match submit_error(&state, e) {
             ApiError::KeyReused(_) => ApiError::KeyReused(key.clone().unwrap_or_default()),

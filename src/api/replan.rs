@@ -15,7 +15,7 @@ use axum::Json;
 use serde_json::{Map, Value};
 
 use super::error::{ApiError, FieldProblem};
-use super::jobs::{find, submit_error};
+use super::jobs::{find, idempotency_key, submit_error};
 use super::AppState;
 use crate::auth::Owner;
 use crate::jobs::{plan_routes, Submission};
@@ -34,7 +34,8 @@ const FIELDS: &[&str] = &[
 ];
 
 /// `POST /v1/jobs/{id}/replan`: 202 with `Location` and the new job (its `parent` is `id`);
-/// 404 without the job, 409 while it has no plan, 422 for a patch that does not fit it.
+/// 404 without the job, 409 while it has no plan, 422 for a patch that does not fit it. With
+/// an `Idempotency-Key` sent before for the same parent and patch, 200 with that job.
 pub async fn replan(
     State(state): State<AppState>,
     owner: Owner,
@@ -43,6 +44,7 @@ pub async fn replan(
     body: Bytes,
 ) -> Result<Response, ApiError> {
     let parent = find(&state, &owner, &id).await?;
+    let key = idempotency_key(&headers)?;
     let content_type = headers
         .get(header::CONTENT_TYPE)
         .and_then(|v| v.to_str().ok())
@@ -86,22 +88,31 @@ pub async fn replan(
     })
     .await
     .map_err(|e| ApiError::Internal(format!("re-planning task: {e}")))??;
+    // A retry repeats the parent and the patch; the patched problem need not repeat.
+    let mut request = format!("replan {}\n", parent.id).into_bytes();
+    request.extend_from_slice(&body);
     let submitted = state
         .jobs
-        .submit(&owner, &bytes, &problem, None, Some(parent.id))
+        .submit(
+            &owner,
+            &bytes,
+            &request,
+            &problem,
+            key.as_deref(),
+            Some(parent.id),
+        )
         .await
-        .map_err(|e| submit_error(&state, e))?;
+        .map_err(|e| match submit_error(&state, e) {
+            ApiError::KeyReused(_) => ApiError::KeyReused(key.clone().unwrap_or_default()),
+            other => other,
+        })?;
     drop(problem);
-    let job = match submitted {
-        Submission::Created(job) | Submission::Replayed(job) => job,
+    let (status, job) = match submitted {
+        Submission::Created(job) => (StatusCode::ACCEPTED, job),
+        Submission::Replayed(job) => (StatusCode::OK, job),
     };
     let location = format!("/v1/jobs/{}", job.id);
-    Ok((
-        StatusCode::ACCEPTED,
-        [(header::LOCATION, location)],
-        Json(job),
-    )
-        .into_response())
+    Ok((status, [(header::LOCATION, location)], Json(job)).into_response())
 }
 
 /// Where parts of the patched problem came from in the patch: a decoder's pointer into the

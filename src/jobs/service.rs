@@ -125,10 +125,15 @@ impl Jobs {
     /// Writes a validated job to the store (before the caller answers 202) and wakes the
     /// dispatcher. `body` is the request as received (or, for a re-plan of `parent`, the
     /// patched problem); `problem` its decoded form, which sizes the job for the memory budget.
+    /// `request` is what an `Idempotency-Key` replay must repeat: the body, or for a re-plan
+    /// its parent and patch (the patched problem also depends on the parent's plan, which may
+    /// have moved on between a request and its retry).
+    #[allow(clippy::too_many_arguments)]
     pub async fn submit(
         &self,
         owner: &Owner,
         body: &[u8],
+        request: &[u8],
         problem: &Problem,
         idempotency_key: Option<&str>,
         parent: Option<JobId>,
@@ -148,7 +153,7 @@ impl Jobs {
                 tasks: problem.tasks().len(),
                 mem_bytes: super::expected_bytes(problem, body.len()),
                 idempotency_key,
-                request_sha256: hex::encode(Sha256::digest(body)),
+                request_sha256: hex::encode(Sha256::digest(request)),
                 queue_capacity: s.queue_capacity,
                 owner_max_active: s.owner_max_active,
                 ttl: s.ttl,

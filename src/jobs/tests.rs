@@ -34,7 +34,7 @@ async fn start(settings: Settings) -> Jobs {
 async fn submit(jobs: &Jobs) -> Result<JobView, SubmitError> {
     let p = tiny();
     match jobs
-        .submit(&Owner::anonymous(), &body(&p), &p, None, None)
+        .submit(&Owner::anonymous(), &body(&p), &body(&p), &p, None, None)
         .await?
     {
         Submission::Created(v) => Ok(v),

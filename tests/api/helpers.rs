@@ -83,6 +83,17 @@ impl TestApp {
             .expect("request")
     }
 
+    /// POSTs JSON with an `Idempotency-Key`.
+    pub async fn post_keyed(&self, path: &str, key: &str, body: &Value) -> reqwest::Response {
+        self.client
+            .post(self.url(path))
+            .header("Idempotency-Key", key)
+            .json(body)
+            .send()
+            .await
+            .expect("request")
+    }
+
     /// Submits a job; asserts 202 and returns its id.
     pub async fn submit(&self, body: &Value) -> String {
         let res = self.post_json("/v1/jobs", body).await;

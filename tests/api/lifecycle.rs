@@ -527,26 +527,16 @@ async fn the_solution_also_comes_as_geojson() {
     assert_eq!(bad.headers()["content-type"], "application/problem+json");
 }
 
-async fn post_with_key(app: &TestApp, key: &str, body: &Value) -> reqwest::Response {
-    app.client
-        .post(app.url("/v1/jobs"))
-        .header("Idempotency-Key", key)
-        .json(body)
-        .send()
-        .await
-        .unwrap()
-}
-
 #[tokio::test]
 async fn a_retry_with_the_same_idempotency_key_returns_the_same_job() {
     let app = spawn_app().await;
     let small = body(&problem(2, 10, 1), json!({}));
-    let first = post_with_key(&app, "\"order-1\"", &small).await;
+    let first = app.post_keyed("/v1/jobs", "\"order-1\"", &small).await;
     assert_eq!(first.status(), 202);
     let location = first.headers()["location"].clone();
     let job: JobView = first.json().await.unwrap();
     // The quotes of an RFC 8941 string are not part of the key.
-    let again = post_with_key(&app, "order-1", &small).await;
+    let again = app.post_keyed("/v1/jobs", "order-1", &small).await;
     assert_eq!(again.status(), 200);
     assert_eq!(again.headers()["location"], location);
     let replayed: JobView = again.json().await.unwrap();
@@ -554,7 +544,7 @@ async fn a_retry_with_the_same_idempotency_key_returns_the_same_job() {
     assert_eq!(app.job_count().await, 1, "one job for two submissions");
 
     let other = body(&problem(2, 10, 2), json!({}));
-    let res = post_with_key(&app, "order-1", &other).await;
+    let res = app.post_keyed("/v1/jobs", "order-1", &other).await;
     assert_eq!(res.status(), 422);
     let problem: Value = res.json().await.unwrap();
     assert_eq!(problem["type"], "urn:mtsp:problem:idempotency-key-reused");
@@ -564,7 +554,7 @@ async fn a_retry_with_the_same_idempotency_key_returns_the_same_job() {
         .contains("Idempotency-Key"));
 
     for bad in ["\"\"", &"k".repeat(256)] {
-        let res = post_with_key(&app, bad, &small).await;
+        let res = app.post_keyed("/v1/jobs", bad, &small).await;
         assert_eq!(res.status(), 400, "{bad}");
     }
     assert_eq!(app.job_count().await, 1);

@@ -123,6 +123,41 @@ async fn a_replan_is_a_new_job_with_its_parent_solving_the_patched_problem() {
 }
 
 #[tokio::test]
+async fn a_replan_retried_with_its_idempotency_key_returns_the_same_job() {
+    let app = spawn_app().await;
+    let (parent, _) = finished_parent(&app).await;
+    let path = format!("/v1/jobs/{parent}/replan");
+    let patch = json!({"remove_tasks": ["site-3"], "options": {"iterations": 50}});
+    let first = app.post_keyed(&path, "replan-1", &patch).await;
+    assert_eq!(first.status(), 202);
+    let job: JobView = first.json().await.unwrap();
+    // The retry comes after the first re-plan was stored; the same job answers, 200.
+    let again = app.post_keyed(&path, "replan-1", &patch).await;
+    assert_eq!(again.status(), 200);
+    assert_eq!(
+        again.headers()["location"],
+        format!("/v1/jobs/{}", job.id).as_str()
+    );
+    let replayed: JobView = again.json().await.unwrap();
+    assert_eq!((replayed.id, replayed.parent), (job.id, job.parent));
+    assert_eq!(app.job_count().await, 2, "the parent and one re-plan");
+
+    // The same key with another patch, or for another parent, is refused.
+    let other = json!({"remove_tasks": ["site-4"]});
+    let res = app.post_keyed(&path, "replan-1", &other).await;
+    assert_eq!(res.status(), 422);
+    let problem: Value = res.json().await.unwrap();
+    assert_eq!(problem["type"], "urn:mtsp:problem:idempotency-key-reused");
+    let child = format!("/v1/jobs/{}/replan", job.id);
+    app.wait_final(&job.id.to_string()).await;
+    let res = app.post_keyed(&child, "replan-1", &patch).await;
+    assert_eq!(res.status(), 422);
+    // Without a key every re-plan is a new job.
+    assert_eq!(replan(&app, &parent, &patch).await.status(), 202);
+    assert_eq!(app.job_count().await, 3);
+}
+
+#[tokio::test]
 async fn a_replan_of_an_unknown_or_another_keys_job_is_404() {
     let app = spawn_with(|c| c.api_keys = Some(crate::keys::keys())).await;
     let key = |k: &str| format!("Bearer {k}");
