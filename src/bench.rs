@@ -46,6 +46,9 @@ pub enum Suite {
     Set2,
     /// Obstacle distance tables: 100 × 500 among 20 polygons, exact against two grids.
     Obstacles,
+    /// Multi-depot: TSPLIB point sets, every node a task, with k depots at seeded random points
+    /// (`mtsp gen --from FILE --depots K --seed 1` writes each problem).
+    Mdepot,
 }
 
 struct Run {
@@ -67,6 +70,7 @@ pub fn bench_command(args: BenchArgs) -> Result<(), String> {
         Suite::Set1 => instance_suite(&args, "hehao_set1"),
         Suite::Set2 => instance_suite(&args, "hehao_set2"),
         Suite::Obstacles => obstacles_suite(&args, &dir),
+        Suite::Mdepot => mdepot_suite(&args, &dir),
     };
     let _ = std::fs::remove_dir_all(&dir);
     result
@@ -207,6 +211,51 @@ fn instance_suite(args: &BenchArgs, set: &str) -> Result<(), String> {
         print!(" | {:.2}% |", g.iter().sum::<f64>() / g.len().max(1) as f64);
     }
     println!();
+    Ok(())
+}
+
+/// The multi-depot family: TSPLIB files (in `instances/tsplib`) and depot counts.
+const MDEPOT_FILES: [&str; 4] = ["eil76", "kroA200", "lin318", "rat783"];
+const MDEPOT_DEPOTS: [usize; 3] = [3, 5, 10];
+/// The seed that places the depots: fixed, so that the family is one set of problems whatever
+/// `--seeds` says about the solver.
+const MDEPOT_SEED: u64 = 1;
+
+fn mdepot_suite(args: &BenchArgs, dir: &Path) -> Result<(), String> {
+    let limits: Vec<String> = args.time_limit.iter().map(|t| format!("{t} s")).collect();
+    print!("| instance | tasks | depots |");
+    for l in &limits {
+        print!(" max @ {l} | total @ {l} |");
+    }
+    println!();
+    println!("|---|---|---|{}", "---|---|".repeat(limits.len()));
+    for name in MDEPOT_FILES {
+        let file = args.instances.join("tsplib").join(format!("{name}.tsp"));
+        for depots in MDEPOT_DEPOTS {
+            let problem = crate::cli::from_file(&file, None, Some(depots), MDEPOT_SEED)
+                .map_err(|e| format!("{}: {e}", file.display()))?;
+            let n = problem.tasks().len();
+            if args.max_tasks.is_some_and(|max| n > max) {
+                continue;
+            }
+            let path = dir.join(format!("{name}-d{depots}.json"));
+            let json = serde_json::to_string(&ProblemDto::from_problem(&problem, None))
+                .map_err(|e| e.to_string())?;
+            std::fs::write(&path, json).map_err(|e| e.to_string())?;
+            print!("| {name} | {n} | {depots} |");
+            for &limit in &args.time_limit {
+                let runs: Vec<Run> = (1..=args.seeds)
+                    .map(|seed| run_child(&path, None, "fast", seed, Some(limit)))
+                    .collect::<Result<_, _>>()?;
+                print!(
+                    " {:.2} | {:.2} |",
+                    median(runs.iter().map(|r| r.max)),
+                    median(runs.iter().map(|r| r.total))
+                );
+            }
+            println!();
+        }
+    }
     Ok(())
 }
 

@@ -6,8 +6,8 @@ use std::time::Duration;
 
 use clap::{Args, ValueEnum};
 
-use crate::instances::generate::{generate, mixed_fleet, Layout};
-use crate::instances::{hehao, tsplib, ReadError};
+use crate::instances::generate::{generate, mixed_fleet, with_random_depots, Layout};
+use crate::instances::{hehao, tsplib, EdgeWeight, ReadError};
 use crate::wire::{self, Caps, DecodeError, Decoded, ModeDto, OptionsDto, ProblemDto, SolutionDto};
 use mtsp_solver::Problem;
 use mtsp_solver::{check, solve, Algorithm, Options};
@@ -75,10 +75,20 @@ impl From<AlgorithmArg> for Algorithm {
 
 #[derive(Args, Debug)]
 pub struct GenArgs {
+    /// Agents (with `--from`: as `mtsp solve --agents`, all at node 1).
     #[arg(long, short = 'k')]
-    pub agents: usize,
-    #[arg(long, short = 'n')]
-    pub tasks: usize,
+    pub agents: Option<usize>,
+    #[arg(long, short = 'n', conflicts_with = "from")]
+    pub tasks: Option<usize>,
+    /// Build the problem from a TSPLIB `.tsp` or He & Hao `.txt` file instead: as `mtsp solve`
+    /// reads it (node 1 the depot of every agent), or with `--depots`.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["layout", "size", "fleet"])]
+    pub from: Option<PathBuf>,
+    /// With `--from`: every node of the file a task, and this many agents, each at its own
+    /// depot drawn (from `--seed`) uniformly in the nodes' bounding box: the multi-depot family
+    /// of BENCHMARKS.md.
+    #[arg(long, requires = "from", conflicts_with = "agents")]
+    pub depots: Option<usize>,
     #[arg(long, value_enum, default_value = "uniform")]
     pub layout: LayoutArg,
     /// The side of the square the points are drawn in.
@@ -282,21 +292,25 @@ fn write_solution(args: &SolveArgs, problem: &Problem, dto: &SolutionDto) -> Res
 }
 
 pub fn gen_command(args: GenArgs) -> Result<(), CliError> {
-    if args.agents == 0 || args.tasks == 0 || !(args.size.is_finite() && args.size > 0.0) {
-        return Err(CliError::Usage(
-            "agents, tasks and size must be positive".into(),
-        ));
-    }
-    let problem = generate(
-        args.layout.into(),
-        args.agents,
-        args.tasks,
-        args.size,
-        args.seed,
-    );
-    let problem = match args.fleet {
-        Some(FleetArg::Mixed) => mixed_fleet(problem, args.size, args.seed),
-        None => problem,
+    let problem = match (&args.from, args.agents, args.tasks) {
+        (Some(file), ..) => from_file(file, args.agents, args.depots, args.seed)?,
+        (None, Some(k), Some(n)) => {
+            if k == 0 || n == 0 || !(args.size.is_finite() && args.size > 0.0) {
+                return Err(CliError::Usage(
+                    "agents, tasks and size must be positive".into(),
+                ));
+            }
+            let problem = generate(args.layout.into(), k, n, args.size, args.seed);
+            match args.fleet {
+                Some(FleetArg::Mixed) => mixed_fleet(problem, args.size, args.seed),
+                None => problem,
+            }
+        }
+        (None, ..) => {
+            return Err(CliError::Usage(
+                "gen needs -k AGENTS and -n TASKS, or --from FILE".into(),
+            ))
+        }
     };
     let dto = ProblemDto::from_problem(&problem, None::<OptionsDto>);
     let json = serde_json::to_string(&dto).expect("problems serialise");
@@ -305,6 +319,42 @@ pub fn gen_command(args: GenArgs) -> Result<(), CliError> {
         None => println!("{json}"),
     }
     Ok(())
+}
+
+/// `mtsp gen --from FILE`: the file's problem as `mtsp solve` reads it, or with `depots` the
+/// multi-depot problem over all its nodes (`with_random_depots`).
+pub fn from_file(
+    file: &Path,
+    agents: Option<usize>,
+    depots: Option<usize>,
+    seed: u64,
+) -> Result<Problem, CliError> {
+    let Some(depots) = depots else {
+        return Ok(load(file, agents)?.0);
+    };
+    if !(1..=crate::instances::MAX_SALESMEN).contains(&depots) {
+        return Err(CliError::Usage(format!(
+            "--depots {depots}: from 1 to {} are accepted",
+            crate::instances::MAX_SALESMEN
+        )));
+    }
+    let inst = match file.extension().and_then(|e| e.to_str()) {
+        Some("tsp") => tsplib::read(file)?,
+        Some("txt") => hehao::read(file)?,
+        _ => {
+            return Err(CliError::Usage(
+                "--from reads a TSPLIB .tsp or a He & Hao .txt file".into(),
+            ))
+        }
+    };
+    // The random depots are priced in the plane; an ATT file's pseudo-Euclidean integers are
+    // another metric, which a Euclidean problem would silently replace.
+    if inst.weight != EdgeWeight::Euclidean {
+        return Err(CliError::Usage(
+            "--depots needs Euclidean coordinates (EUC_2D), not ATT".into(),
+        ));
+    }
+    Ok(with_random_depots(&inst.points, depots, seed))
 }
 
 /// Progress on standard error: a bar on a terminal, plain lines otherwise, nothing if quiet.

@@ -229,3 +229,49 @@ fn serve_refuses_a_malformed_keys_file_naming_the_file_and_line() {
     );
     assert!(err.contains("\"ops\""), "{err}");
 }
+
+#[test]
+fn gen_from_a_tsplib_file_places_seeded_depots_and_keeps_every_node_a_task() {
+    let tsp = concat!(env!("CARGO_MANIFEST_DIR"), "/instances/tsplib/eil51.tsp");
+    let gen = |args: &[&str]| {
+        let out = Command::new(env!("CARGO_BIN_EXE_mtsp"))
+            .args(["gen", "--from", tsp])
+            .args(args)
+            .output()
+            .unwrap();
+        (out.status.code(), out.stdout, out.stderr)
+    };
+    let (code, text, err) = gen(&["--depots", "4", "--seed", "3"]);
+    assert_eq!(code, Some(0), "{}", String::from_utf8_lossy(&err));
+    let p: serde_json::Value = serde_json::from_slice(&text).unwrap();
+    let agents = p["agents"].as_array().unwrap();
+    assert_eq!(agents.len(), 4);
+    assert_eq!(
+        p["tasks"].as_array().unwrap().len(),
+        51,
+        "node 1 is a task too"
+    );
+    assert_eq!(p["tasks"][0]["location"], serde_json::json!([37.0, 52.0]));
+    let depots: Vec<&serde_json::Value> = agents.iter().map(|a| &a["depot"]).collect();
+    assert!(depots.windows(2).all(|w| w[0] != w[1]), "{depots:?}");
+    assert_eq!(gen(&["--depots", "4", "--seed", "3"]).1, text, "seeded");
+    assert_ne!(gen(&["--depots", "4", "--seed", "4"]).1, text);
+    // Without --depots: the literature's problem, every agent at node 1.
+    let (code, text, _) = gen(&["-k", "3"]);
+    assert_eq!(code, Some(0));
+    let p: serde_json::Value = serde_json::from_slice(&text).unwrap();
+    assert_eq!(p["tasks"].as_array().unwrap().len(), 50);
+    assert!(p["agents"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|a| a["depot"] == serde_json::json!([37.0, 52.0])));
+    // ATT coordinates are another metric: refused, not silently made Euclidean.
+    let att = concat!(env!("CARGO_MANIFEST_DIR"), "/instances/tsplib/att532.tsp");
+    let out = Command::new(env!("CARGO_BIN_EXE_mtsp"))
+        .args(["gen", "--from", att, "--depots", "3"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("ATT"));
+}

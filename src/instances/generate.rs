@@ -68,6 +68,41 @@ pub fn generate(layout: Layout, agents: usize, tasks: usize, size: f64, seed: u6
     Problem::new(agents, tasks, Distance::Euclidean).expect("generated problems are valid")
 }
 
+/// The multi-depot family of BENCHMARKS.md: every point of `points` (a TSPLIB or He & Hao
+/// file's nodes, node 1 included) a task, and `depots` agents, each at its own depot drawn
+/// uniformly from the points' bounding box. Random depots rather than node 1 because the
+/// literature's multi-depot sets are not public in a form we can check; drawing them from a seed
+/// keeps the family rebuildable from a command line. Ids are `d0…` for agents and the node
+/// numbers (`1…`) for tasks. The same arguments always give the same problem.
+pub fn with_random_depots(points: &[[f64; 2]], depots: usize, seed: u64) -> Problem {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for p in points {
+        for c in 0..2 {
+            lo[c] = lo[c].min(p[c]);
+            hi[c] = hi[c].max(p[c]);
+        }
+    }
+    let agents = (0..depots)
+        .map(|i| Agent {
+            id: format!("d{i}"),
+            depot: [
+                lo[0] + rng.random::<f64>() * (hi[0] - lo[0]),
+                lo[1] + rng.random::<f64>() * (hi[1] - lo[1]),
+            ],
+        })
+        .collect();
+    let tasks = points
+        .iter()
+        .enumerate()
+        .map(|(i, &location)| Task {
+            id: (i + 1).to_string(),
+            location,
+        })
+        .collect();
+    Problem::new(agents, tasks, Distance::Euclidean).expect("points read from a file are valid")
+}
+
 /// The speeds a mixed fleet draws from.
 pub const MIXED_SPEEDS: [f64; 4] = [1.0, 1.5, 2.0, 3.0];
 
@@ -213,6 +248,24 @@ mod tests {
             generate(Layout::Uniform, 5, 10, 1.0, 1).tasks(),
             generate(Layout::Uniform, 5, 10, 1.0, 2).tasks()
         );
+    }
+
+    #[test]
+    fn random_depots_are_seeded_in_the_bounding_box_and_every_point_is_a_task() {
+        let points = [[1.0, 5.0], [4.0, 2.0], [3.0, 9.0], [2.0, 3.0]];
+        let a = with_random_depots(&points, 6, 11);
+        assert_eq!(a.agents(), with_random_depots(&points, 6, 11).agents());
+        assert_ne!(a.agents(), with_random_depots(&points, 6, 12).agents());
+        assert_eq!(a.agents().len(), 6);
+        let located: Vec<[f64; 2]> = a.tasks().iter().map(|t| t.location).collect();
+        assert_eq!(located, points);
+        assert_eq!(a.tasks()[0].id, "1");
+        for d in a.agents() {
+            assert!((1.0..=4.0).contains(&d.depot[0]), "{:?}", d.depot);
+            assert!((2.0..=9.0).contains(&d.depot[1]), "{:?}", d.depot);
+        }
+        // Distinct points, not one shared depot.
+        assert!(a.agents().windows(2).all(|w| w[0].depot != w[1].depot));
     }
 
     #[test]

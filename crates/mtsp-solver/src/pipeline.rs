@@ -1,12 +1,14 @@
 //! The two pipelines after the distances are known: candidate lists, the first plan, the
 //! passes, the improvement phase and the polish, then the solution with costs recomputed.
 
+use std::time::Instant;
+
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use crate::bound;
-use crate::construct::{giant, partition, warm};
+use crate::construct::{depots, giant, partition, warm};
 use crate::improve;
 use crate::metric::neighbors::Candidates;
 use crate::metric::Metric;
@@ -16,7 +18,7 @@ use crate::options::{Algorithm, Options};
 use crate::plan::objective::RouteCosts;
 use crate::plan::Plan;
 use crate::progress::control::RunControl;
-use crate::progress::{Phase, StopReason};
+use crate::progress::{Phase, Silent, StopReason};
 use crate::search;
 use crate::search::fast::Fast;
 use crate::tour;
@@ -25,6 +27,11 @@ use crate::tour::local::TourOpt;
 
 /// How many nearest tasks each task keeps as move partners in `fast`.
 const TASK_NEIGHBOURS: usize = 10;
+
+/// The most tasks for which `fast` runs a second start on separate depots. Beyond it the passes
+/// alone take seconds (40 s at 100,000 tasks), and a second run would take the time the
+/// improvement of the first needs.
+const TWO_STARTS_MAX_TASKS: usize = 10_000;
 
 /// What the nodes' coordinates say about the metric.
 pub(crate) enum Space {
@@ -118,6 +125,12 @@ pub(crate) fn run(
             // One shared depot makes the partition useless (every task is nearest to every
             // depot, so the first agent gets them all); a split giant tour is the start then.
             let shared = giant::shared_depot(m, coordinates.then_some(&points[..]), k, k + n);
+            // Separate depots give two starts, and which one ends lower is not told by how
+            // they begin (on the multi-depot family each wins some rows by 1-5%, and the
+            // improvement settles within seconds into whichever basin it starts in), so both
+            // run, each with half the budget, and the better plan is kept.
+            let two_starts = warm_start.is_none() && !shared && n <= TWO_STARTS_MAX_TASKS;
+            let budgeted = options.time_limit.is_some() || options.iterations.is_some();
             let (tours, costs) = if let Some((tours, costs)) = warm_start {
                 (tours, costs)
             } else if shared {
@@ -134,31 +147,64 @@ pub(crate) fn run(
                 let costs = optimize_all(m, &cands, &mut tours, k + n, Depth::Quick);
                 (tours, costs)
             };
-            let mut plan = Plan::new(tours, costs, k + n);
+            let plan = Plan::new(tours, costs, k + n);
             watch.milestone_plan(Phase::Construct, 0, &plan.loads, &plan.tours);
-            let mut fast = Fast::new(m, &cands, k, k + n);
-            let (mut passes, mut stopped) = fast.run(&mut plan, &mut rng, &mut watch);
-            if stopped.is_none() && (options.time_limit.is_some() || options.iterations.is_some()) {
-                // The improvement starts from the polished plan: the polish only shortens
-                // routes and the improvement only keeps better plans, so the result, polished
-                // again, is never worse than the plain run's. Polishing only at the end is not
-                // monotone: another partition may polish less well than the start would have.
-                let costs = optimize_all(m, &cands, &mut plan.tours, k + n, Depth::Deep);
-                plan = Plan::new(plan.tours, costs, k + n);
-                let budget = improve::Budget {
-                    stop: watch.stop_signal(),
-                    deadline: watch.deadline(),
-                    iterations: options.iterations,
-                    threads: options.threads.unwrap_or_else(rayon::current_num_threads),
+            let threads = options.threads.unwrap_or_else(rayon::current_num_threads);
+            let stop = watch.stop_signal();
+            let budget = |deadline, iterations| {
+                budgeted.then_some(improve::Budget {
+                    stop,
+                    deadline,
+                    iterations,
+                    threads,
                     seed: options.seed,
                     lower_bound,
                     shared_depot: shared,
-                };
-                let (better, reason, epochs) =
-                    improve::improve(m, &cands, k, plan, passes, &budget, &mut watch);
-                plan = better;
+                })
+            };
+            let deadline = watch.deadline();
+            let (first, second) = match (two_starts, options.iterations) {
+                (true, Some(i)) => (Some(i.div_ceil(2)), Some(i - i.div_ceil(2))),
+                (_, i) => (i, None),
+            };
+            // The first run ends its improvement halfway to the deadline (its workers stop
+            // there, and the phase ends, stalled, a few thousand empty epochs later: a few ms).
+            let halfway = deadline.filter(|_| two_starts).map(|d| {
+                let now = Instant::now();
+                now + d.saturating_duration_since(now) / 2
+            });
+            let first_budget = budget(halfway.or(deadline), first);
+            let (mut plan, mut passes, mut stopped) =
+                descend(m, &cands, k, plan, &mut rng, &mut watch, first_budget);
+            let at_bound = lower_bound.is_some_and(|lb| plan.loads.max() <= lb * (1.0 + 1e-9));
+            let cut_short = matches!(
+                stopped,
+                Some(StopReason::Cancelled | StopReason::TimeLimit | StopReason::PassLimit)
+            );
+            if two_starts && !at_bound && !cut_short {
+                // The second start runs unseen (its reports would show the makespan rising
+                // again); only its plan, if better, is reported.
+                let mut silent = Silent;
+                let left = deadline.map(|d| d.saturating_duration_since(Instant::now()));
+                let mut quiet = RunControl::new(left, options.max_passes, &mut silent, stop);
+                quiet.set_lower_bound(lower_bound);
+                let (tours, costs) = depots::build(m, &cands, &mut TourOpt::new(k + n), k, k + n);
+                let start = Plan::new(tours, costs, k + n);
+                let second_budget = budget(quiet.deadline(), second);
+                let (other, more, reason) =
+                    descend(m, &cands, k, start, &mut rng, &mut quiet, second_budget);
+                watch.moves += quiet.moves;
+                passes = passes.saturating_add(more);
                 stopped = reason;
-                passes = passes.saturating_add(epochs);
+                if other.loads.objective().better_than(&plan.loads.objective()) {
+                    plan = other;
+                    let phase = if budgeted {
+                        Phase::Improve
+                    } else {
+                        Phase::Search
+                    };
+                    watch.milestone_plan(phase, passes, &plan.loads, &plan.tours);
+                }
             }
             if !matches!(stopped, Some(StopReason::Cancelled)) {
                 let costs = optimize_all(m, &cands, &mut plan.tours, k + n, Depth::Deep);
@@ -204,6 +250,35 @@ pub(crate) fn run(
     solution
 }
 
+/// The passes of `fast` from `plan`, then, with a `budget`, the polish and the improvement
+/// phase; returns the plan, the passes (epochs included) and why it stopped.
+fn descend(
+    m: &impl Metric,
+    cands: &Candidates,
+    k: usize,
+    mut plan: Plan,
+    rng: &mut ChaCha8Rng,
+    watch: &mut RunControl,
+    budget: Option<improve::Budget>,
+) -> (Plan, u32, Option<StopReason>) {
+    let nodes = plan.route_of.len();
+    let mut fast = Fast::new(m, cands, k, nodes);
+    let (mut passes, mut stopped) = fast.run(&mut plan, rng, watch);
+    if let (None, Some(budget)) = (stopped, budget) {
+        // The improvement starts from the polished plan: the polish only shortens routes and
+        // the improvement only keeps better plans, so the result, polished again, is never
+        // worse than the plain run's. Polishing only at the end is not monotone: another
+        // partition may polish less well than the start would have.
+        let costs = optimize_all(m, cands, &mut plan.tours, nodes, Depth::Deep);
+        plan = Plan::new(plan.tours, costs, nodes);
+        let (better, reason, epochs) = improve::improve(m, cands, k, plan, passes, &budget, watch);
+        plan = better;
+        stopped = reason;
+        passes = passes.saturating_add(epochs);
+    }
+    (plan, passes, stopped)
+}
+
 /// Builds the solution with every cost recomputed from the final tours, in visiting order.
 fn finish(
     m: &impl Metric,
@@ -242,5 +317,82 @@ fn finish(
         convergence: watch.into_curve(),
         warm_start: None,
         changes: None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::metric::Euclid;
+    use crate::model::problem::{Agent, Task};
+    use crate::progress::StopSignal;
+    use crate::Distance;
+
+    /// Depots that split the field unevenly: two near one corner, one in the middle, so the
+    /// middle depot's Voronoi cell holds most tasks.
+    fn lopsided() -> Problem {
+        let depots = [[5.0, 5.0], [12.0, 4.0], [55.0, 60.0]];
+        let agents = depots
+            .iter()
+            .enumerate()
+            .map(|(i, &depot)| Agent {
+                id: format!("a{i}"),
+                depot,
+            })
+            .collect();
+        let tasks = (0..300)
+            .map(|i| Task {
+                id: format!("t{i}"),
+                location: [(i * 37 % 101) as f64, (i * 61 % 103) as f64],
+            })
+            .collect();
+        Problem::new(agents, tasks, Distance::Euclidean).unwrap()
+    }
+
+    /// The makespan `fast` reached without a budget from the partition alone: the start, the
+    /// passes and the polish, exactly as before the second start existed.
+    fn partition_only(problem: &Problem, options: &Options) -> f64 {
+        let (k, n) = (problem.agents().len(), problem.tasks().len());
+        let points = problem.points();
+        let m = Euclid::new(points.clone());
+        let cands = Candidates::planar(&points, k, options.neighbors, TASK_NEIGHBOURS);
+        let mut tours = partition::nearest_depot_partition(&m, Some(&points), k, n, &cands);
+        let costs = optimize_all(&m, &cands, &mut tours, k + n, Depth::Quick);
+        let mut plan = Plan::new(tours, costs, k + n);
+        let (mut silent, stop) = (Silent, StopSignal::new());
+        let mut watch = RunControl::new(None, None, &mut silent, &stop);
+        let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
+        Fast::new(&m, &cands, k, k + n).run(&mut plan, &mut rng, &mut watch);
+        optimize_all(&m, &cands, &mut plan.tours, k + n, Depth::Deep)
+            .into_iter()
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn separate_depots_end_below_the_partition_alone_when_the_giant_cut_is_better() {
+        let problem = lopsided();
+        let options = Options::default();
+        let before = partition_only(&problem, &options);
+        let s = crate::solve(&problem, &options, &mut Silent, &StopSignal::new());
+        assert!(crate::check(&problem, &s).is_empty());
+        assert!(s.max_cost < 0.97 * before, "{} vs {before}", s.max_cost);
+    }
+
+    #[test]
+    fn two_starts_are_deterministic_with_an_iteration_budget() {
+        let problem = lopsided();
+        let options = Options {
+            iterations: Some(3000),
+            threads: Some(2),
+            ..Options::default()
+        };
+        let a = crate::solve(&problem, &options, &mut Silent, &StopSignal::new());
+        let b = crate::solve(&problem, &options, &mut Silent, &StopSignal::new());
+        assert!(crate::check(&problem, &a).is_empty());
+        assert_eq!(a.max_cost, b.max_cost);
+        assert_eq!(a.total_cost, b.total_cost);
+        let tours = |s: &Solution| s.routes.iter().map(|r| r.tasks.clone()).collect::<Vec<_>>();
+        assert_eq!(tours(&a), tours(&b));
+        assert_eq!(a.stop_reason, StopReason::Iterations);
     }
 }

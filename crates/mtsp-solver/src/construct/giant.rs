@@ -90,11 +90,7 @@ pub fn build(
     nodes: usize,
 ) -> (Vec<Vec<u32>>, Vec<f64>) {
     let tasks: Vec<u32> = (agents as u32..nodes as u32).collect();
-    let mut order = greedy_tour(m, cands, 0, &tasks);
-    opt.optimize(m, cands, 0, &mut order, Seeds::All);
-    if m.symmetric() {
-        ThreeOpt::new(nodes).optimize(m, cands, 0, &mut order);
-    }
+    let order = giant_order(m, cands, opt, &tasks, nodes);
     let first = cut(m, cands, opt, &order, agents);
     let mut best = settle(m, cands, opt, first);
     if let Some(points) = points {
@@ -114,7 +110,25 @@ pub fn build(
     best
 }
 
-fn objective(costs: &[f64]) -> Objective {
+/// One tour through every task of `tasks` (from depot 0): the greedy-edge tour, then 2-opt and
+/// Or-opt, then 3-opt where the metric is symmetric.
+pub fn giant_order(
+    m: &impl Metric,
+    cands: &Candidates,
+    opt: &mut TourOpt,
+    tasks: &[u32],
+    nodes: usize,
+) -> Vec<u32> {
+    let mut order = greedy_tour(m, cands, 0, tasks);
+    opt.optimize(m, cands, 0, &mut order, Seeds::All);
+    if m.symmetric() {
+        ThreeOpt::new(nodes).optimize(m, cands, 0, &mut order);
+    }
+    order
+}
+
+/// The value of a plan whose routes cost `costs`.
+pub fn objective(costs: &[f64]) -> Objective {
     Objective {
         max: costs.iter().copied().fold(0.0, f64::max),
         total: costs.iter().sum(),

@@ -1,6 +1,8 @@
-//! The first plan: the paper's nearest-depot partition, or, when every agent shares one depot,
-//! a giant tour (greedy edge, then 2-opt, Or-opt and 3-opt) cut exactly into trips.
+//! The first plan: the paper's nearest-depot partition, or a giant tour (greedy edge, then
+//! 2-opt, Or-opt and 3-opt) cut exactly into trips: from the one depot when every agent shares
+//! it (`giant`), else among the agents in the order their depots sit along it (`depots`).
 
+pub mod depots;
 pub mod giant;
 mod greedy_edge;
 pub mod partition;
