@@ -28,6 +28,13 @@ use crate::tour::local::TourOpt;
 /// How many nearest tasks each task keeps as move partners in `fast`.
 const TASK_NEIGHBOURS: usize = 10;
 
+/// The fewest tasks per agent for which `fast` runs a second start on separate depots. A
+/// nearest-depot cell is then large enough for its imbalance to outlast the passes, which is
+/// what the giant cut fixes (the multi-depot family of BENCHMARKS.md, 20 to 260 tasks per
+/// agent); with routes of 5 tasks (the paper's uniform problems) the partition is already
+/// balanced by the passes, and halving the budget cost 1–3% at 100 × 500 and 1000 × 5000.
+const TWO_STARTS_MIN_TASKS_PER_AGENT: usize = 20;
+
 /// The most tasks for which `fast` runs a second start on separate depots. Beyond it the passes
 /// alone take seconds (40 s at 100,000 tasks), and a second run would take the time the
 /// improvement of the first needs.
@@ -127,10 +134,15 @@ pub(crate) fn run(
             let shared = giant::shared_depot(m, coordinates.then_some(&points[..]), k, k + n);
             // Separate depots give two starts, and which one ends lower is not told by how
             // they begin (on the multi-depot family each wins some rows by 1-5%, and the
-            // improvement settles within seconds into whichever basin it starts in), so both
-            // run, each with half the budget, and the better plan is kept.
-            let two_starts = warm_start.is_none() && !shared && n <= TWO_STARTS_MAX_TASKS;
+            // improvement settles within seconds into whichever basin it starts in), so with a
+            // budget both run, each with half of it, and the better plan is kept. Without one
+            // the run is the quick answer (1000 × 5000 within a second), which a second
+            // descent would double: the partition alone then, as before.
             let budgeted = options.time_limit.is_some() || options.iterations.is_some();
+            let two_starts = budgeted
+                && warm_start.is_none()
+                && !shared
+                && (TWO_STARTS_MIN_TASKS_PER_AGENT * k..=TWO_STARTS_MAX_TASKS).contains(&n);
             let (tours, costs) = if let Some((tours, costs)) = warm_start {
                 (tours, costs)
             } else if shared {
@@ -198,12 +210,7 @@ pub(crate) fn run(
                 stopped = reason;
                 if other.loads.objective().better_than(&plan.loads.objective()) {
                     plan = other;
-                    let phase = if budgeted {
-                        Phase::Improve
-                    } else {
-                        Phase::Search
-                    };
-                    watch.milestone_plan(phase, passes, &plan.loads, &plan.tours);
+                    watch.milestone_plan(Phase::Improve, passes, &plan.loads, &plan.tours);
                 }
             }
             if !matches!(stopped, Some(StopReason::Cancelled)) {
@@ -349,8 +356,9 @@ mod tests {
         Problem::new(agents, tasks, Distance::Euclidean).unwrap()
     }
 
-    /// The makespan `fast` reached without a budget from the partition alone: the start, the
-    /// passes and the polish, exactly as before the second start existed.
+    /// The makespan `fast` reached with `options` (an iteration budget) from the partition
+    /// alone: the start, the passes, the polish, the improvement with the whole budget and the
+    /// last polish, exactly as before the second start existed.
     fn partition_only(problem: &Problem, options: &Options) -> f64 {
         let (k, n) = (problem.agents().len(), problem.tasks().len());
         let points = problem.points();
@@ -358,11 +366,22 @@ mod tests {
         let cands = Candidates::planar(&points, k, options.neighbors, TASK_NEIGHBOURS);
         let mut tours = partition::nearest_depot_partition(&m, Some(&points), k, n, &cands);
         let costs = optimize_all(&m, &cands, &mut tours, k + n, Depth::Quick);
-        let mut plan = Plan::new(tours, costs, k + n);
+        let plan = Plan::new(tours, costs, k + n);
         let (mut silent, stop) = (Silent, StopSignal::new());
         let mut watch = RunControl::new(None, None, &mut silent, &stop);
         let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
-        Fast::new(&m, &cands, k, k + n).run(&mut plan, &mut rng, &mut watch);
+        let plane: Vec<[f64; 3]> = points.iter().map(|p| [p[0], p[1], 0.0]).collect();
+        let spatial = bound::Points::Spatial(&plane);
+        let budget = improve::Budget {
+            stop: &stop,
+            deadline: None,
+            iterations: options.iterations,
+            threads: options.threads.unwrap(),
+            seed: options.seed,
+            lower_bound: Some(bound::lower_bound(&m, spatial, &cands, k, n, true)),
+            shared_depot: false,
+        };
+        let (mut plan, ..) = descend(&m, &cands, k, plan, &mut rng, &mut watch, Some(budget));
         optimize_all(&m, &cands, &mut plan.tours, k + n, Depth::Deep)
             .into_iter()
             .fold(0.0, f64::max)
@@ -371,11 +390,15 @@ mod tests {
     #[test]
     fn separate_depots_end_below_the_partition_alone_when_the_giant_cut_is_better() {
         let problem = lopsided();
-        let options = Options::default();
+        let options = Options {
+            iterations: Some(2000),
+            threads: Some(2),
+            ..Options::default()
+        };
         let before = partition_only(&problem, &options);
         let s = crate::solve(&problem, &options, &mut Silent, &StopSignal::new());
         assert!(crate::check(&problem, &s).is_empty());
-        assert!(s.max_cost < 0.97 * before, "{} vs {before}", s.max_cost);
+        assert!(s.max_cost < 0.99 * before, "{} vs {before}", s.max_cost);
     }
 
     #[test]

@@ -186,6 +186,15 @@ impl<'a, M: Metric> Line<'a, M> {
     }
 }
 
+/// A rotation of the giant tour cut among the agents: its makespan, the rotated order, the
+/// agents in their order along it and where each one's piece ends.
+struct Cut {
+    span: f64,
+    order: Vec<u32>,
+    seq: Vec<usize>,
+    ends: Vec<usize>,
+}
+
 /// Cuts the cyclic `order` among the agents, each agent's piece next to its place on it, with
 /// the least makespan over a few starting points of the cycle. Returns every agent's tour.
 fn cut(m: &impl Metric, cands: &Candidates, order: &[u32], agents: usize) -> Vec<Vec<u32>> {
@@ -195,7 +204,7 @@ fn cut(m: &impl Metric, cands: &Candidates, order: &[u32], agents: usize) -> Vec
         return tours;
     }
     let place = places(m, cands, order, agents);
-    let mut best: Option<(f64, Vec<u32>, Vec<usize>, Vec<usize>)> = None;
+    let mut best: Option<Cut> = None;
     let mut rotated = Vec::with_capacity(n);
     for r in 0..ROTATIONS.min(n) {
         let shift = r * n / ROTATIONS.min(n);
@@ -206,14 +215,19 @@ fn cut(m: &impl Metric, cands: &Candidates, order: &[u32], agents: usize) -> Vec
         seq.sort_by_key(|&a| ((place[a] + n - shift) % n, a));
         let line = Line::new(m, &rotated);
         let (ends, span) = line.best_cuts(&seq);
-        if best.as_ref().is_none_or(|b| span < b.0) {
-            best = Some((span, rotated.clone(), seq, ends));
+        if best.as_ref().is_none_or(|b| span < b.span) {
+            best = Some(Cut {
+                span,
+                order: rotated.clone(),
+                seq,
+                ends,
+            });
         }
     }
-    let (_, order, seq, ends) = best.expect("at least one rotation");
+    let best = best.expect("at least one rotation");
     let mut start = 0;
-    for (&a, &end) in seq.iter().zip(&ends) {
-        tours[a] = order[start..end].to_vec();
+    for (&a, &end) in best.seq.iter().zip(&best.ends) {
+        tours[a] = best.order[start..end].to_vec();
         start = end;
     }
     tours
