@@ -26,6 +26,10 @@ use crate::tour::local::TourOpt;
 /// How many nearest tasks each task keeps as move partners in `fast`.
 const TASK_NEIGHBOURS: usize = 10;
 
+/// The share of a time limit the `fast` passes may use before the improvement phase takes
+/// over (small problems converge long before it).
+const PASSES_SHARE: f64 = 0.3;
+
 /// What the nodes' coordinates say about the metric.
 pub(crate) enum Space {
     /// The plane: k-d trees on the coordinates, and the round-trip lower bound holds.
@@ -137,8 +141,15 @@ pub(crate) fn run(
             let mut plan = Plan::new(tours, costs, k + n);
             watch.milestone_plan(Phase::Construct, 0, &plan.loads, &plan.tours);
             let mut fast = Fast::new(m, &cands, k, k + n);
-            let (mut passes, mut stopped) = fast.run(&mut plan, &mut rng, &mut watch);
-            if stopped.is_none() && (options.time_limit.is_some() || options.iterations.is_some()) {
+            let improving = options.time_limit.is_some() || options.iterations.is_some();
+            // With a time limit the passes get a share of it: on large problems they would
+            // spend all of it lowering the makespan a route at a time.
+            let until = watch.deadline().filter(|_| improving).map(|d| {
+                let now = std::time::Instant::now();
+                now + d.saturating_duration_since(now).mul_f64(PASSES_SHARE)
+            });
+            let (mut passes, mut stopped) = fast.run(&mut plan, &mut rng, &mut watch, until);
+            if stopped.is_none() && improving {
                 // The improvement starts from the polished plan: the polish only shortens
                 // routes and the improvement only keeps better plans, so the result, polished
                 // again, is never worse than the plain run's. Polishing only at the end is not

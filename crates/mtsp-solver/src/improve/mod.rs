@@ -25,7 +25,7 @@ use crate::plan::objective::{Objective, RouteCosts};
 use crate::plan::Plan;
 use crate::progress::control::RunControl;
 use crate::progress::{Phase, StopReason, StopSignal};
-use crate::tour::all::{optimize_all, Depth};
+use crate::tour::all::{optimize_routes, Depth};
 use crate::tour::local::{Seeds, TourOpt};
 
 /// Iterations each worker runs between two looks at the others.
@@ -85,6 +85,10 @@ pub(super) struct Worker<'a, M: Metric> {
     score: f64,
     best: (Vec<Vec<u32>>, Vec<f64>),
     best_objective: Objective,
+    /// Routes that may differ between `plan` and `best`: a new best copies only these, so
+    /// keeping the best costs what the iterations since the last one touched, not O(n).
+    stale: Vec<u32>,
+    is_stale: Vec<bool>,
     iterations: u64,
     /// Iterations since the last reset that gave this worker a new best: the steps in the line
     /// of descent of its best.
@@ -116,6 +120,8 @@ impl<'a, M: Metric> Worker<'a, M> {
             score: 0.0,
             best: (plan.tours.clone(), plan.loads.costs().to_vec()),
             best_objective: plan.loads.objective(),
+            stale: Vec::new(),
+            is_stale: vec![false; agents],
             iterations: 0,
             gains: 0,
         };
@@ -133,6 +139,12 @@ impl<'a, M: Metric> Worker<'a, M> {
         if objective.better_than(&self.best_objective) {
             self.best = (tours.to_vec(), costs.to_vec());
             self.best_objective = objective;
+            self.stale.clear();
+            self.is_stale.fill(false);
+        } else {
+            // The plan is another worker's now: any route may differ from this worker's best.
+            self.stale = (0..self.agents as u32).collect();
+            self.is_stale.fill(true);
         }
         self.gains = 0;
         self.retarget();
@@ -209,12 +221,22 @@ impl<'a, M: Metric> Worker<'a, M> {
         self.iterations += 1;
         if delta < threshold {
             for i in 0..self.saved.len() {
-                self.plan.reindex(self.saved[i].0);
+                let r = self.saved[i].0;
+                self.plan.reindex(r);
+                if !self.is_stale[r] {
+                    self.is_stale[r] = true;
+                    self.stale.push(r as u32);
+                }
             }
             self.score += delta;
             let objective = self.plan.loads.objective();
             if objective.better_than(&self.best_objective) {
-                self.best = (self.plan.tours.clone(), self.plan.loads.costs().to_vec());
+                for r in self.stale.drain(..) {
+                    let r = r as usize;
+                    self.is_stale[r] = false;
+                    self.best.0[r].clone_from(&self.plan.tours[r]);
+                    self.best.1[r] = self.plan.loads.cost(r);
+                }
                 self.best_objective = objective;
                 self.gains += 1;
                 self.plan.loads.resum();
@@ -273,6 +295,10 @@ pub fn improve<M: Metric>(
         .collect();
     let mut best = (plan.tours.clone(), plan.loads.costs().to_vec());
     let mut best_objective = plan.loads.objective();
+    // Each route as the last polish left it (the pipeline polishes the plan it hands over):
+    // a sync polishes only the routes of the best that differ, so its cost follows the routes
+    // the search changed rather than n.
+    let mut polished = plan.tours.clone();
     let mut committed = watch.moves;
     // The worker whose chain of new bests leads to `best` since the last sync, if any.
     let mut best_from: Option<usize> = None;
@@ -335,13 +361,25 @@ pub fn improve<M: Metric>(
             best_from = None;
             if last_better > last_polished {
                 last_polished = epoch;
-                let mut tours = best.0.clone();
-                let costs = optimize_all(m, cands, &mut tours, nodes, Depth::Deep);
-                let polished = RouteCosts::new(costs.clone()).objective();
-                if polished.better_than(&best_objective) {
-                    best = (tours, costs);
-                    best_objective = polished;
+                let changed: Vec<usize> =
+                    (0..agents).filter(|&r| best.0[r] != polished[r]).collect();
+                let mut tours: Vec<Vec<u32>> = changed.iter().map(|&r| best.0[r].clone()).collect();
+                let costs = optimize_routes(m, cands, &mut tours, &changed, nodes, Depth::Deep);
+                let mut all = best.1.clone();
+                for (&r, &c) in changed.iter().zip(&costs) {
+                    all[r] = c;
+                }
+                let objective = RouteCosts::new(all.clone()).objective();
+                if objective.better_than(&best_objective) {
+                    for (&r, tour) in changed.iter().zip(tours) {
+                        best.0[r] = tour;
+                    }
+                    best.1 = all;
+                    best_objective = objective;
                     last_better = epoch;
+                }
+                for &r in &changed {
+                    polished[r].clone_from(&best.0[r]);
                 }
             }
             if shared {
@@ -367,4 +405,59 @@ fn schedule(start: Instant, span: Option<Duration>, iterations: u64, cap: Option
     });
     let by_count = cap.map_or(0.0, |c| iterations as f64 / c.max(1) as f64);
     by_time.max(by_count).clamp(0.0, 1.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::construct::partition::nearest_depot_partition;
+    use crate::metric::Euclid;
+    use crate::progress::Silent;
+    use crate::tour::all::optimize_all;
+    use crate::tour::tour_cost;
+
+    /// Seeded points on [0, 100]², depots first.
+    fn points(count: usize, seed: u64) -> Vec<[f64; 2]> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        (0..count)
+            .map(|_| [rng.random_range(0.0..100.0), rng.random_range(0.0..100.0)])
+            .collect()
+    }
+
+    #[test]
+    fn the_best_plan_kept_route_by_route_is_a_whole_plan_with_exact_costs() {
+        // Two workers and enough iterations for many new bests, syncs and polishes: a route
+        // changed but not copied into the best would leave a task twice or a cost stale.
+        for seed in 0..3 {
+            let (k, n) = (8, 300);
+            let pts = points(k + n, seed);
+            let m = Euclid::new(pts.clone());
+            let cands = Candidates::planar(&pts, k, 3, 10);
+            let mut tours = nearest_depot_partition(&m, Some(&pts), k, n, &cands);
+            let costs = optimize_all(&m, &cands, &mut tours, k + n, Depth::Deep);
+            let plan = Plan::new(tours, costs, k + n);
+            let start = plan.loads.objective();
+            let stop = StopSignal::new();
+            let mut silent = Silent;
+            let mut watch = RunControl::new(None, None, &mut silent, &stop);
+            let budget = Budget {
+                stop: &stop,
+                deadline: None,
+                iterations: Some(6000),
+                threads: 2,
+                seed,
+                lower_bound: None,
+                shared_depot: false,
+            };
+            let (best, _, _) = improve(&m, &cands, k, plan, 0, &budget, &mut watch);
+            let mut seen: Vec<u32> = best.tours.concat();
+            seen.sort_unstable();
+            assert_eq!(seen, (k as u32..(k + n) as u32).collect::<Vec<_>>());
+            for (g, tour) in best.tours.iter().enumerate() {
+                let exact = tour_cost(&m, g, tour);
+                assert!((best.loads.cost(g) - exact).abs() < 1e-9, "route {g}");
+            }
+            assert!(!start.better_than(&best.loads.objective()));
+        }
+    }
 }

@@ -1,5 +1,6 @@
-//! Ruin: adjacent string removal in the manner of SISR, seeded half the time in the longest
-//! route, where the slack that lowers the makespan has to come from.
+//! Ruin: adjacent string removal in the manner of SISR, seeded half the time in a route above
+//! the target (the longest when it is alone there), where the slack that lowers the makespan
+//! has to come from.
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -14,17 +15,35 @@ const MAX_STRING: usize = 10;
 const AVERAGE_REMOVED: f64 = 10.0;
 
 impl<M: Metric> Worker<'_, M> {
+    /// A route above the target, uniformly, or the longest when none is: with many routes
+    /// near the makespan (1000 agents) the longest alone changes with every move among them,
+    /// and each of them has to shrink before the makespan does.
+    fn pick_long_route(&self, rng: &mut ChaCha8Rng) -> usize {
+        let costs = self.plan.loads.costs();
+        let above = costs.iter().filter(|&&c| c > self.target).count();
+        if above <= 1 {
+            return self.plan.loads.argmax();
+        }
+        let nth = rng.random_range(0..above);
+        costs
+            .iter()
+            .enumerate()
+            .filter(|&(_, &c)| c > self.target)
+            .nth(nth)
+            .map_or(self.plan.loads.argmax(), |(r, _)| r)
+    }
+
     /// Removes strings of tasks near a seed task into `self.removed`, saving each touched route
     /// first so the iteration can be undone.
     pub(super) fn ruin(&mut self, rng: &mut ChaCha8Rng) {
         let k = self.agents;
         let n = self.plan.route_of.len() - k;
         let seed = if rng.random_bool(0.5) {
-            let longest = &self.plan.tours[self.plan.loads.argmax()];
-            if longest.is_empty() {
+            let route = &self.plan.tours[self.pick_long_route(rng)];
+            if route.is_empty() {
                 (k + rng.random_range(0..n)) as u32
             } else {
-                longest[rng.random_range(0..longest.len())]
+                route[rng.random_range(0..route.len())]
             }
         } else {
             (k + rng.random_range(0..n)) as u32
@@ -85,5 +104,51 @@ impl<M: Metric> Worker<'_, M> {
             self.note_emptiness(r);
             done += 1;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::metric::neighbors::Candidates;
+    use crate::metric::Euclid;
+    use crate::plan::Plan;
+    use crate::tour::tour_cost;
+    use rand::SeedableRng;
+
+    #[test]
+    fn seeds_come_from_every_route_above_the_target_and_only_from_those() {
+        // Four agents on a line, each with its own row of tasks of a different length.
+        let k = 4;
+        let mut pts: Vec<[f64; 2]> = (0..k).map(|g| [0.0, 10.0 * g as f64]).collect();
+        let lengths = [5usize, 9, 3, 8];
+        let mut tours = vec![Vec::new(); k];
+        for (g, &len) in lengths.iter().enumerate() {
+            for i in 0..len {
+                tours[g].push(pts.len() as u32);
+                pts.push([1.0 + i as f64, 10.0 * g as f64]);
+            }
+        }
+        let m = Euclid::new(pts.clone());
+        let cands = Candidates::planar(&pts, k, 2, 4);
+        let costs = tours
+            .iter()
+            .enumerate()
+            .map(|(g, t)| tour_cost(&m, g, t))
+            .collect();
+        let plan = Plan::new(tours, costs, pts.len());
+        let mut w = Worker::new(&m, &cands, k, &plan, 7);
+        // Routes 1 and 3 (costs 18 and 16) are above 12; 0 and 2 are not.
+        w.target = 12.0;
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let mut picked = [0; 4];
+        for _ in 0..200 {
+            picked[w.pick_long_route(&mut rng)] += 1;
+        }
+        assert_eq!((picked[0], picked[2]), (0, 0), "{picked:?}");
+        assert!(picked[1] > 50 && picked[3] > 50, "{picked:?}");
+        // Alone above the target, the longest is the seed route.
+        w.target = 17.0;
+        assert_eq!(w.pick_long_route(&mut rng), 1);
     }
 }

@@ -105,6 +105,14 @@ enum Exchange {
 }
 
 impl<M: Metric> Fast<'_, M> {
+    /// Makes `self.prefix[r]` the prefixes of route `r` as it stands.
+    fn refresh_prefix(&mut self, plan: &Plan, r: usize) {
+        if !self.fresh[r] {
+            prefixes(self.m, r, &plan.tours[r], &mut self.prefix[r]);
+            self.fresh[r] = true;
+        }
+    }
+
     /// Tries a swap or a 2-opt* between task node `t` and its nearest tasks in other routes;
     /// applies the best that improves the plan.
     pub fn exchange(&mut self, plan: &mut Plan, t: usize) -> bool {
@@ -113,9 +121,7 @@ impl<M: Metric> Fast<'_, M> {
         let p = plan.pos[t] as usize;
         let current = plan.loads.objective();
         let mut best: Option<(Objective, usize, Exchange, f64, f64)> = None;
-        let mut pre_r = std::mem::take(&mut self.prefix_own);
-        let mut pre_g = std::mem::take(&mut self.prefix_partner);
-        prefixes(m, r, &plan.tours[r], &mut pre_r);
+        self.refresh_prefix(plan, r);
         let mut tried = 0;
         for &u in self.cands.tasks(t) {
             let u = u as usize;
@@ -129,7 +135,8 @@ impl<M: Metric> Fast<'_, M> {
             }
             let q = plan.pos[u] as usize;
             let (tr, tg) = (&plan.tours[r], &plan.tours[g]);
-            prefixes(m, g, tg, &mut pre_g);
+            self.refresh_prefix(plan, g);
+            let (pre_r, pre_g) = (&self.prefix[r], &self.prefix[g]);
             let mut consider = |cr: f64, cg: f64, ex: Exchange| {
                 let obj = plan.loads.after(r, cr, g, cg);
                 if obj.better_than(&current) && best.as_ref().is_none_or(|b| obj.better_than(&b.0))
@@ -150,11 +157,11 @@ impl<M: Metric> Fast<'_, M> {
                 let (pr, pg) = (
                     Prefixed {
                         tour: tr,
-                        pre: &pre_r,
+                        pre: pre_r,
                     },
                     Prefixed {
                         tour: tg,
-                        pre: &pre_g,
+                        pre: pre_g,
                     },
                 );
                 let cr = spliced_cost(m, r, pr, a, pg, b);
@@ -162,8 +169,6 @@ impl<M: Metric> Fast<'_, M> {
                 consider(cr, cg, Exchange::Tails { a, b });
             }
         }
-        self.prefix_own = pre_r;
-        self.prefix_partner = pre_g;
         let Some((_, g, ex, ..)) = best else {
             return false;
         };
@@ -194,7 +199,7 @@ impl<M: Metric> Fast<'_, M> {
             .opt
             .optimize(m, self.cands, g, &mut self.trial_to, Seeds::Only(&seeds));
         if plan.loads.after(r, c_from, g, c_to).better_than(&current) {
-            plan.replace(r, &mut self.trial_from, c_from, g, &mut self.trial_to, c_to);
+            self.commit(plan, r, c_from, g, c_to);
             true
         } else {
             false

@@ -10,6 +10,8 @@
 //! - The candidate agents are the M nearest depots plus the agents serving the task's nearest
 //!   tasks, so that agents sharing a depot still see each other's work.
 
+use std::time::Instant;
+
 use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
 
@@ -40,10 +42,11 @@ pub struct Fast<'a, M: Metric> {
     pub(super) trial_from: Vec<u32>,
     pub(super) trial_to: Vec<u32>,
     targets: Vec<u32>,
-    /// Scratch for `exchange`: the path-length prefixes of the route of the task being moved
-    /// and of the partner route, kept between calls to save allocations.
-    pub(super) prefix_own: Vec<f64>,
-    pub(super) prefix_partner: Vec<f64>,
+    /// Each route's path-length `prefixes` for `exchange`, valid while `fresh` says so: a
+    /// pass prices every task against up to `PARTNERS` routes, so recomputing them per task
+    /// costs O(route) each time while a route changes only when a move lands on it.
+    pub(super) prefix: Vec<Vec<f64>>,
+    pub(super) fresh: Vec<bool>,
 }
 
 impl<'a, M: Metric> Fast<'a, M> {
@@ -56,18 +59,36 @@ impl<'a, M: Metric> Fast<'a, M> {
             trial_from: Vec::new(),
             trial_to: Vec::new(),
             targets: Vec::new(),
-            prefix_own: Vec::new(),
-            prefix_partner: Vec::new(),
+            prefix: vec![Vec::new(); agents],
+            fresh: vec![false; agents],
         }
     }
 
-    /// Runs passes until one accepts nothing or the watch stops it; returns the passes completed.
+    /// Replaces tours `a` and `b` of `plan` by the trial tours, whose prefixes are then stale.
+    pub(super) fn commit(&mut self, plan: &mut Plan, a: usize, cost_a: f64, b: usize, cost_b: f64) {
+        plan.replace(
+            a,
+            &mut self.trial_from,
+            cost_a,
+            b,
+            &mut self.trial_to,
+            cost_b,
+        );
+        self.fresh[a] = false;
+        self.fresh[b] = false;
+    }
+
+    /// Runs passes until one accepts nothing, `until` passes or the watch stops it; returns the
+    /// passes completed, and why the watch stopped them if it did (`until` is not a stop: the
+    /// improvement phase that follows makes better use of the rest of the budget).
     pub fn run(
         &mut self,
         plan: &mut Plan,
         rng: &mut ChaCha8Rng,
         watch: &mut RunControl,
+        until: Option<Instant>,
     ) -> (u32, Option<StopReason>) {
+        self.fresh.fill(false);
         let tasks = plan.route_of.len() - self.agents;
         let mut order: Vec<u32> = (self.agents..self.agents + tasks)
             .map(|t| t as u32)
@@ -84,6 +105,11 @@ impl<'a, M: Metric> Fast<'a, M> {
                     if let Some(reason) = watch.tick(Phase::Search, pass, &plan.loads) {
                         watch.moves += moved;
                         return (pass, Some(reason));
+                    }
+                    if until.is_some_and(|u| Instant::now() >= u) {
+                        watch.moves += moved;
+                        plan.loads.resum();
+                        return (pass, None);
                     }
                 }
                 if self.migrate(plan, t as usize) || self.exchange(plan, t as usize) {
@@ -159,7 +185,7 @@ impl<'a, M: Metric> Fast<'a, M> {
             Seeds::Only(&[t as u32]),
         );
         if plan.loads.after(r, c_from, g, c_to).better_than(&current) {
-            plan.replace(r, &mut self.trial_from, c_from, g, &mut self.trial_to, c_to);
+            self.commit(plan, r, c_from, g, c_to);
             true
         } else {
             false
@@ -223,7 +249,11 @@ impl<'a, M: Metric> Fast<'a, M> {
                 }
             }
             if !any {
-                (0..=tour.len()).for_each(&mut consider);
+                // None of `t`'s nearest tasks is on this long route (it is a nearby depot's):
+                // `t` can only join it next to the depot, since a scan of the whole route
+                // would cost O(route) per task and pass for a place far from `t` anyway.
+                consider(0);
+                consider(tour.len());
             }
         }
         best
@@ -236,6 +266,79 @@ mod tests {
     use crate::metric::Euclid;
     use crate::tour::tour_cost;
     use proptest::prelude::*;
+
+    #[test]
+    fn a_long_route_without_a_near_task_is_entered_next_to_its_depot() {
+        // Agent 1's route: a row of tasks far to the right; task `t` sits near agent 1's depot
+        // but near none of its tasks, so only the depot's two edges are priced.
+        let k = 2;
+        let len = FULL_SCAN_MAX + 12;
+        let mut pts: Vec<[f64; 2]> = vec![[0.0, 0.0], [50.0, 0.0]];
+        let t = pts.len();
+        pts.push([48.0, 3.0]);
+        for i in 0..10 {
+            pts.push([0.0, 1.0 + i as f64]);
+        }
+        let far: Vec<u32> = (0..len)
+            .map(|i| {
+                pts.push([60.0 + i as f64, 40.0]);
+                (pts.len() - 1) as u32
+            })
+            .collect();
+        let m = Euclid::new(pts.clone());
+        let cands = Candidates::planar(&pts, k, 2, 10);
+        assert!(cands.tasks(t).iter().all(|u| !far.contains(u)));
+        let own: Vec<u32> = (t as u32..t as u32 + 11).collect();
+        let tours = vec![own, far];
+        let costs = tours
+            .iter()
+            .enumerate()
+            .map(|(g, x)| tour_cost(&m, g, x))
+            .collect();
+        let plan = Plan::new(tours, costs, pts.len());
+        let fast = Fast::new(&m, &cands, k, pts.len());
+        let (q, added) = fast.cheapest_insertion(&plan, 1, t);
+        assert!(q == 0 || q == len, "{q}");
+        let mut into = plan.tours[1].clone();
+        into.insert(q, t as u32);
+        assert!((tour_cost(&m, 1, &into) - plan.loads.cost(1) - added).abs() < 1e-9);
+    }
+
+    #[test]
+    fn passes_handed_a_past_cut_off_stop_unconverged_with_no_stop_reason() {
+        let pts: Vec<[f64; 2]> = (0..60)
+            .map(|i| [(i as f64 * 37.7) % 101.0, (i as f64 * 53.3) % 97.0])
+            .collect();
+        let (k, nodes) = (3, pts.len());
+        let m = Euclid::new(pts.clone());
+        let cands = Candidates::planar(&pts, k, 2, 6);
+        let tours: Vec<Vec<u32>> = (0..k)
+            .map(|g| {
+                (k..nodes)
+                    .filter(|t| t % k == g)
+                    .map(|t| t as u32)
+                    .collect()
+            })
+            .collect();
+        let costs: Vec<f64> = tours
+            .iter()
+            .enumerate()
+            .map(|(g, x)| tour_cost(&m, g, x))
+            .collect();
+        let stop = crate::progress::StopSignal::new();
+        let mut silent = crate::progress::Silent;
+        let mut watch = RunControl::new(None, None, &mut silent, &stop);
+        let mut rng = <ChaCha8Rng as rand::SeedableRng>::seed_from_u64(3);
+        let mut cut = Plan::new(tours.clone(), costs.clone(), nodes);
+        let mut fast = Fast::new(&m, &cands, k, nodes);
+        let (passes, reason) = fast.run(&mut cut, &mut rng, &mut watch, Some(Instant::now()));
+        assert_eq!((passes, reason), (0, None));
+        assert_eq!(cut.tours, tours);
+        let mut full = Plan::new(tours, costs, nodes);
+        let (passes, reason) = fast.run(&mut full, &mut rng, &mut watch, None);
+        assert!(passes >= 1 && reason.is_none());
+        assert!(full.loads.objective().better_than(&cut.loads.objective()));
+    }
 
     proptest! {
         #[test]

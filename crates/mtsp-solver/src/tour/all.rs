@@ -26,13 +26,27 @@ pub fn optimize_all(
     nodes: usize,
     depth: Depth,
 ) -> Vec<f64> {
+    let agents: Vec<usize> = (0..tours.len()).collect();
+    optimize_routes(m, cands, tours, &agents, nodes, depth)
+}
+
+/// Optimises `tours[i]`, the tour of agent `agents[i]`, for every `i`, and returns their exact
+/// costs: for re-polishing only the routes a search changed.
+pub fn optimize_routes(
+    m: &impl Metric,
+    cands: &Candidates,
+    tours: &mut [Vec<u32>],
+    agents: &[usize],
+    nodes: usize,
+    depth: Depth,
+) -> Vec<f64> {
     let deep = depth == Depth::Deep && m.symmetric();
     tours
         .par_iter_mut()
-        .enumerate()
+        .zip(agents)
         .map_init(
             || (TourOpt::new(nodes), deep.then(|| ThreeOpt::new(nodes))),
-            |(quick, three), (g, tour)| {
+            |(quick, three), (tour, &g)| {
                 let cost = quick.optimize(m, cands, g, tour, Seeds::All);
                 match three {
                     Some(three) => three.optimize(m, cands, g, tour),
