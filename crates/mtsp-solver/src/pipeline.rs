@@ -28,7 +28,7 @@ const TASK_NEIGHBOURS: usize = 10;
 
 /// The share of a time limit the `fast` passes may use before the improvement phase takes
 /// over (small problems converge long before it).
-const PASSES_SHARE: f64 = 0.3;
+const PASSES_SHARE: f64 = 0.1;
 
 /// What the nodes' coordinates say about the metric.
 pub(crate) enum Space {
