@@ -169,7 +169,7 @@ impl<M: Metric> Fast<'_, M> {
                 consider(cr, cg, Exchange::Tails { a, b });
             }
         }
-        let Some((_, g, ex, ..)) = best else {
+        let Some((_, g, ex, cost_r, cost_g)) = best else {
             return false;
         };
         self.trial_from.clear();
@@ -192,12 +192,22 @@ impl<M: Metric> Fast<'_, M> {
             }
         }
         let seeds = [t as u32];
-        let c_from = self
-            .opt
-            .optimize(m, self.cands, r, &mut self.trial_from, Seeds::Only(&seeds));
-        let c_to = self
-            .opt
-            .optimize(m, self.cands, g, &mut self.trial_to, Seeds::Only(&seeds));
+        let c_from = self.opt.optimize_priced(
+            m,
+            self.cands,
+            r,
+            &mut self.trial_from,
+            Seeds::Only(&seeds),
+            Some(cost_r),
+        );
+        let c_to = self.opt.optimize_priced(
+            m,
+            self.cands,
+            g,
+            &mut self.trial_to,
+            Seeds::Only(&seeds),
+            Some(cost_g),
+        );
         if plan.loads.after(r, c_from, g, c_to).better_than(&current) {
             self.commit(plan, r, c_from, g, c_to);
             true

@@ -170,19 +170,21 @@ impl<'a, M: Metric> Fast<'a, M> {
         self.trial_to.extend_from_slice(&plan.tours[g]);
         self.trial_to.insert(q, t as u32);
         let seeds_from = [prev as u32, next as u32];
-        let c_from = self.opt.optimize(
+        let c_from = self.opt.optimize_priced(
             m,
             self.cands,
             r,
             &mut self.trial_from,
             Seeds::Only(&seeds_from),
+            Some(cost_r),
         );
-        let c_to = self.opt.optimize(
+        let c_to = self.opt.optimize_priced(
             m,
             self.cands,
             g,
             &mut self.trial_to,
             Seeds::Only(&[t as u32]),
+            Some(cost_g),
         );
         if plan.loads.after(r, c_from, g, c_to).better_than(&current) {
             self.commit(plan, r, c_from, g, c_to);

@@ -48,6 +48,21 @@ impl TourOpt {
         tour: &mut [u32],
         seeds: Seeds,
     ) -> f64 {
+        self.optimize_priced(m, cands, depot, tour, seeds, None)
+    }
+
+    /// `optimize` for a tour whose length the caller already knows, at least roughly (a
+    /// priced move's estimate): it only scales the rounding noise a move must beat, and a
+    /// search trying a move per task saves an O(route) sum per trial.
+    pub fn optimize_priced(
+        &mut self,
+        m: &impl Metric,
+        cands: &Candidates,
+        depot: usize,
+        tour: &mut [u32],
+        seeds: Seeds,
+        length: Option<f64>,
+    ) -> f64 {
         if tour.len() <= EXACT_MAX {
             return solve_exact(m, depot, tour);
         }
@@ -67,7 +82,7 @@ impl TourOpt {
                 }
             }
         }
-        let eps = noise(tour_cost(m, depot, tour));
+        let eps = noise(length.unwrap_or_else(|| tour_cost(m, depot, tour)));
         while let Some(a) = self.work.pop() {
             self.collect_partners(cands, tour, a);
             let touched = self
