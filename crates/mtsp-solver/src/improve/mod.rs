@@ -25,6 +25,7 @@ use crate::plan::objective::{Objective, RouteCosts};
 use crate::plan::Plan;
 use crate::progress::control::RunControl;
 use crate::progress::{Phase, StopReason, StopSignal};
+use crate::search::fast::FAR_SCAN_TASKS;
 use crate::tour::all::{optimize_routes, Depth};
 use crate::tour::local::{Seeds, TourOpt};
 
@@ -81,6 +82,11 @@ pub(super) struct Worker<'a, M: Metric> {
     /// Routes with no task, which candidate lists alone might never offer a task again.
     empty: std::collections::BTreeSet<u32>,
     rng: ChaCha8Rng,
+    /// Whether the problem is small enough (`FAR_SCAN_TASKS`) for recreate to scan long
+    /// routes with no task near the inserted one in full, and for ruins to start in the
+    /// longest route only; at scale, many routes sit near the makespan and ruins start in any
+    /// of those above the target.
+    far_scan: bool,
     target: f64,
     score: f64,
     best: (Vec<Vec<u32>>, Vec<f64>),
@@ -116,6 +122,7 @@ impl<'a, M: Metric> Worker<'a, M> {
             targets: Vec::new(),
             empty: Default::default(),
             rng: ChaCha8Rng::seed_from_u64(seed),
+            far_scan: nodes - agents <= FAR_SCAN_TASKS,
             target: 0.0,
             score: 0.0,
             best: (plan.tours.clone(), plan.loads.costs().to_vec()),

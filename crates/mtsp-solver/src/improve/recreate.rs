@@ -132,9 +132,9 @@ impl<M: Metric> Worker<'_, M> {
                 }
             }
         }
-        if !near && len > FULL_SCAN_MAX {
-            // A long route none of whose tasks is near `t` (a nearby depot's): only next to
-            // the depot, as the passes do, rather than O(route) prices per insertion.
+        if !near && len > FULL_SCAN_MAX && !self.far_scan {
+            // A long route none of whose tasks is near `t` (a nearby depot's), at scale: only
+            // next to the depot, as the passes do, rather than O(route) prices per insertion.
             consider(0, rng);
             consider(len, rng);
         } else if !near {

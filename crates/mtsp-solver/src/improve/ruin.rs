@@ -15,13 +15,15 @@ const MAX_STRING: usize = 10;
 const AVERAGE_REMOVED: f64 = 10.0;
 
 impl<M: Metric> Worker<'_, M> {
-    /// A route above the target, uniformly, or the longest when none is: with many routes
-    /// near the makespan (1000 agents) the longest alone changes with every move among them,
-    /// and each of them has to shrink before the makespan does.
+    /// At scale, a route above the target, uniformly, or the longest when none is: with many
+    /// routes near the makespan (1000 agents) the longest alone changes with every move among
+    /// them, and each of them has to shrink before the makespan does. Small problems (where
+    /// measured on He & Hao pcb1173 with 10 agents, spreading the seeds lost 1%) start in the
+    /// longest route.
     fn pick_long_route(&self, rng: &mut ChaCha8Rng) -> usize {
         let costs = self.plan.loads.costs();
         let above = costs.iter().filter(|&&c| c > self.target).count();
-        if above <= 1 {
+        if above <= 1 || self.far_scan {
             return self.plan.loads.argmax();
         }
         let nth = rng.random_range(0..above);
@@ -117,7 +119,7 @@ mod tests {
     use rand::SeedableRng;
 
     #[test]
-    fn seeds_come_from_every_route_above_the_target_and_only_from_those() {
+    fn at_scale_seeds_come_from_every_route_above_the_target_and_only_from_those() {
         // Four agents on a line, each with its own row of tasks of a different length.
         let k = 4;
         let mut pts: Vec<[f64; 2]> = (0..k).map(|g| [0.0, 10.0 * g as f64]).collect();
@@ -141,6 +143,9 @@ mod tests {
         // Routes 1 and 3 (costs 18 and 16) are above 12; 0 and 2 are not.
         w.target = 12.0;
         let mut rng = ChaCha8Rng::seed_from_u64(1);
+        // A small problem starts in the longest route only.
+        assert!((0..50).all(|_| w.pick_long_route(&mut rng) == 1));
+        w.far_scan = false;
         let mut picked = [0; 4];
         for _ in 0..200 {
             picked[w.pick_long_route(&mut rng)] += 1;

@@ -31,6 +31,12 @@ const TRIAL_SLACK: f64 = 0.02;
 /// Tours longer than this price insertions only next to the task's nearest tasks.
 const FULL_SCAN_MAX: usize = 48;
 
+/// Up to this many tasks, a long route none of whose tasks is near the one being inserted is
+/// still scanned in full (with one depot for every agent, that is how a task reaches another
+/// petal); beyond it the scans, O(route) per task and candidate, would dominate every pass, so
+/// such a route is entered next to its depot only.
+pub(crate) const FAR_SCAN_TASKS: usize = 20_000;
+
 /// How many of a task's nearest tasks lend their agent as a candidate.
 const ROUTE_NEIGHBOURS: usize = 6;
 
@@ -47,6 +53,9 @@ pub struct Fast<'a, M: Metric> {
     /// costs O(route) each time while a route changes only when a move lands on it.
     pub(super) prefix: Vec<Vec<f64>>,
     pub(super) fresh: Vec<bool>,
+    /// Whether routes without a task near the inserted one are scanned in full
+    /// (`FAR_SCAN_TASKS`).
+    far_scan: bool,
 }
 
 impl<'a, M: Metric> Fast<'a, M> {
@@ -61,6 +70,7 @@ impl<'a, M: Metric> Fast<'a, M> {
             targets: Vec::new(),
             prefix: vec![Vec::new(); agents],
             fresh: vec![false; agents],
+            far_scan: nodes - agents <= FAR_SCAN_TASKS,
         }
     }
 
@@ -250,10 +260,12 @@ impl<'a, M: Metric> Fast<'a, M> {
                     any = true;
                 }
             }
-            if !any {
+            if !any && self.far_scan {
+                (0..=tour.len()).for_each(&mut consider);
+            } else if !any {
                 // None of `t`'s nearest tasks is on this long route (it is a nearby depot's):
-                // `t` can only join it next to the depot, since a scan of the whole route
-                // would cost O(route) per task and pass for a place far from `t` anyway.
+                // `t` joins it next to the depot only, since a scan of the whole route would
+                // cost O(route) per task and pass for a place far from `t` anyway.
                 consider(0);
                 consider(tour.len());
             }
@@ -270,35 +282,41 @@ mod tests {
     use proptest::prelude::*;
 
     #[test]
-    fn a_long_route_without_a_near_task_is_entered_next_to_its_depot() {
-        // Agent 1's route: a row of tasks far to the right; task `t` sits near agent 1's depot
-        // but near none of its tasks, so only the depot's two edges are priced.
+    fn at_scale_a_long_route_without_a_near_task_is_entered_next_to_its_depot() {
+        // Agent 1's route: a column of tasks 4 to the right of task `t`, with its depot far to
+        // the right; `t`'s own route is a tight row next to it, so none of `t`'s nearest tasks
+        // is on agent 1's route. Its cheapest place there is mid-column.
         let k = 2;
-        let len = FULL_SCAN_MAX + 12;
-        let mut pts: Vec<[f64; 2]> = vec![[0.0, 0.0], [50.0, 0.0]];
+        let len = FULL_SCAN_MAX + 13;
+        let mut pts: Vec<[f64; 2]> = vec![[0.0, 0.0], [150.0, 0.0]];
         let t = pts.len();
         pts.push([48.0, 3.0]);
         for i in 0..10 {
-            pts.push([0.0, 1.0 + i as f64]);
+            pts.push([48.0 + 0.1 * i as f64, 3.5]);
         }
-        let far: Vec<u32> = (0..len)
+        let column: Vec<u32> = (0..len)
             .map(|i| {
-                pts.push([60.0 + i as f64, 40.0]);
+                pts.push([52.0, i as f64 - 30.0]);
                 (pts.len() - 1) as u32
             })
             .collect();
         let m = Euclid::new(pts.clone());
         let cands = Candidates::planar(&pts, k, 2, 10);
-        assert!(cands.tasks(t).iter().all(|u| !far.contains(u)));
+        assert!(cands.tasks(t).iter().all(|u| !column.contains(u)));
         let own: Vec<u32> = (t as u32..t as u32 + 11).collect();
-        let tours = vec![own, far];
+        let tours = vec![own, column];
         let costs = tours
             .iter()
             .enumerate()
             .map(|(g, x)| tour_cost(&m, g, x))
             .collect();
         let plan = Plan::new(tours, costs, pts.len());
-        let fast = Fast::new(&m, &cands, k, pts.len());
+        let mut fast = Fast::new(&m, &cands, k, pts.len());
+        // A small problem scans the far route in full, a large one prices only the depot's
+        // two edges.
+        let (q, _) = fast.cheapest_insertion(&plan, 1, t);
+        assert!(q > 0 && q < len, "{q}");
+        fast.far_scan = false;
         let (q, added) = fast.cheapest_insertion(&plan, 1, t);
         assert!(q == 0 || q == len, "{q}");
         let mut into = plan.tours[1].clone();
