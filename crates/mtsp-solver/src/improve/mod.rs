@@ -464,7 +464,9 @@ mod tests {
                 let exact = tour_cost(&m, g, tour);
                 assert!((best.loads.cost(g) - exact).abs() < 1e-9, "route {g}");
             }
-            assert!(!start.better_than(&best.loads.objective()));
+            // The search finds better plans here; a best whose objective moved on while its
+            // tours stayed behind would hand back the start.
+            assert!(best.loads.objective().better_than(&start), "seed {seed}");
         }
     }
 }
