@@ -302,9 +302,9 @@ pub fn improve<M: Metric>(
         .collect();
     let mut best = (plan.tours.clone(), plan.loads.costs().to_vec());
     let mut best_objective = plan.loads.objective();
-    // Each route as the last polish left it (the pipeline polishes the plan it hands over):
-    // a sync polishes only the routes of the best that differ, so its cost follows the routes
-    // the search changed rather than n.
+    // Each route as the last polish left it (the pipeline polishes the plan it hands over): at
+    // scale a sync polishes only the routes of the best that differ, so its cost follows the
+    // routes the search changed rather than n.
     let mut polished = plan.tours.clone();
     let mut committed = watch.moves;
     // The worker whose chain of new bests leads to `best` since the last sync, if any.
@@ -368,8 +368,12 @@ pub fn improve<M: Metric>(
             best_from = None;
             if last_better > last_polished {
                 last_polished = epoch;
-                let changed: Vec<usize> =
-                    (0..agents).filter(|&r| best.0[r] != polished[r]).collect();
+                // Small problems re-polish every route: cheap there, and a route polished again
+                // can still shorten (lin318 with 5 agents lost 0.9% without it).
+                let small = nodes - agents <= FAR_SCAN_TASKS;
+                let changed: Vec<usize> = (0..agents)
+                    .filter(|&r| small || best.0[r] != polished[r])
+                    .collect();
                 let mut tours: Vec<Vec<u32>> = changed.iter().map(|&r| best.0[r].clone()).collect();
                 let costs = optimize_routes(m, cands, &mut tours, &changed, nodes, Depth::Deep);
                 let mut all = best.1.clone();
