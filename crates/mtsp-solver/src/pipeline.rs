@@ -40,6 +40,10 @@ const TWO_STARTS_MIN_TASKS_PER_AGENT: usize = 20;
 /// improvement of the first needs.
 const TWO_STARTS_MAX_TASKS: usize = 10_000;
 
+/// The share of a time limit the `fast` passes may use before the improvement phase takes
+/// over (small problems converge long before it).
+const PASSES_SHARE: f64 = 0.1;
+
 /// What the nodes' coordinates say about the metric.
 pub(crate) enum Space {
     /// The plane: k-d trees on the coordinates, and the round-trip lower bound holds.
@@ -270,7 +274,13 @@ fn descend(
 ) -> (Plan, u32, Option<StopReason>) {
     let nodes = plan.route_of.len();
     let mut fast = Fast::new(m, cands, k, nodes);
-    let (mut passes, mut stopped) = fast.run(&mut plan, rng, watch);
+    // With a time limit the passes get a share of it: on large problems they would spend all
+    // of it lowering the makespan a route at a time.
+    let until = budget.as_ref().and_then(|b| b.deadline).map(|d| {
+        let now = Instant::now();
+        now + d.saturating_duration_since(now).mul_f64(PASSES_SHARE)
+    });
+    let (mut passes, mut stopped) = fast.run(&mut plan, rng, watch, until);
     if let (None, Some(budget)) = (stopped, budget) {
         // The improvement starts from the polished plan: the polish only shortens routes and
         // the improvement only keeps better plans, so the result, polished again, is never
