@@ -401,6 +401,9 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Job'
+              examples:
+                replannedJob:
+                  $ref: '#/components/examples/ReplannedJob'
         '202':
           description: Accepted; the new job is stored and queued.
           headers:

@@ -120,10 +120,17 @@ async fn a_cancelled_queued_job_never_starts_and_a_running_one_keeps_its_best() 
     jobs.cancel(&o, first.id).await.unwrap().unwrap();
     let v = wait(&jobs, first.id, JobStatus::is_final).await;
     assert_eq!(v.status, JobStatus::Cancelled);
-    assert!(
-        jobs.store().solution(first.id).await.unwrap().is_some(),
-        "a cancelled run keeps its best"
-    );
+    // The job is cancelled in the store at once; its run writes its best when it has stopped,
+    // which on a loaded box can come a little later.
+    let mut kept = false;
+    for _ in 0..2000 {
+        kept = jobs.store().solution(first.id).await.unwrap().is_some();
+        if kept {
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(10)).await;
+    }
+    assert!(kept, "a cancelled run keeps its best");
     assert!(jobs.store().solution(second.id).await.unwrap().is_none());
     jobs.abort();
 }
