@@ -123,12 +123,22 @@ pub async fn create(
     let submitted = state
         .jobs
         .submit(&owner, &body, &body, &problem, key.as_deref(), None)
-        .await
-        .map_err(|e| match submit_error(&state, e) {
-            ApiError::KeyReused(_) => ApiError::KeyReused(key.clone().unwrap_or_default()),
-            other => other,
-        })?;
+        .await;
     drop(problem);
+    accepted(&state, key, submitted)
+}
+
+/// The answer to a submission (a new job or a re-plan): 202 with a new job, 200 with the job an
+/// `Idempotency-Key` replayed, each with its `Location`; a refusal names the key it reused.
+pub(super) fn accepted(
+    state: &AppState,
+    key: Option<String>,
+    submitted: Result<Submission, SubmitError>,
+) -> Result<Response, ApiError> {
+    let submitted = submitted.map_err(|e| match submit_error(state, e) {
+        ApiError::KeyReused(_) => ApiError::KeyReused(key.unwrap_or_default()),
+        other => other,
+    })?;
     let (status, job) = match submitted {
         Submission::Created(job) => (StatusCode::ACCEPTED, job),
         Submission::Replayed(job) => (StatusCode::OK, job),

@@ -9,16 +9,15 @@
 
 use axum::body::Bytes;
 use axum::extract::{Path, State};
-use axum::http::{header, HeaderMap, StatusCode};
-use axum::response::{IntoResponse, Response};
-use axum::Json;
+use axum::http::{header, HeaderMap};
+use axum::response::Response;
 use serde_json::{Map, Value};
 
 use super::error::{ApiError, FieldProblem};
-use super::jobs::{find, idempotency_key, submit_error};
+use super::jobs::{accepted, find, idempotency_key};
 use super::AppState;
 use crate::auth::Owner;
-use crate::jobs::{plan_routes, Submission};
+use crate::jobs::plan_routes;
 use crate::wire::Id;
 use mtsp_solver::{Distance, Problem};
 
@@ -101,18 +100,9 @@ pub async fn replan(
             key.as_deref(),
             Some(parent.id),
         )
-        .await
-        .map_err(|e| match submit_error(&state, e) {
-            ApiError::KeyReused(_) => ApiError::KeyReused(key.clone().unwrap_or_default()),
-            other => other,
-        })?;
+        .await;
     drop(problem);
-    let (status, job) = match submitted {
-        Submission::Created(job) => (StatusCode::ACCEPTED, job),
-        Submission::Replayed(job) => (StatusCode::OK, job),
-    };
-    let location = format!("/v1/jobs/{}", job.id);
-    Ok((status, [(header::LOCATION, location)], Json(job)).into_response())
+    accepted(&state, key, submitted)
 }
 
 /// Where parts of the patched problem came from in the patch: a decoder's pointer into the

@@ -52,15 +52,7 @@ pub(crate) fn solve(
     let sub = Problem::with_fleet(agents, problem.tasks().to_vec(), distance, warm)
         .expect("a sub-problem of a valid problem is valid");
     let mut solution = crate::solve_plain(&sub, options, watch);
-    let mut routes: Vec<Route> = (0..k)
-        .map(|g| Route {
-            agent: g,
-            tasks: Vec::new(),
-            cost: 0.0,
-            path: Vec::new(),
-            detail: None,
-        })
-        .collect();
+    let mut routes: Vec<Route> = (0..k).map(Route::idle).collect();
     for mut r in std::mem::take(&mut solution.routes) {
         r.agent = keep[r.agent];
         let g = r.agent;

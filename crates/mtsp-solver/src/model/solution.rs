@@ -24,6 +24,20 @@ pub struct Route {
     pub detail: Option<RouteDetail>,
 }
 
+impl Route {
+    /// The route of an agent that serves nothing and goes nowhere: where a plan is assembled
+    /// agent by agent, every agent starts from one.
+    pub fn idle(agent: usize) -> Route {
+        Route {
+            agent,
+            tasks: Vec::new(),
+            cost: 0.0,
+            path: Vec::new(),
+            detail: None,
+        }
+    }
+}
+
 /// A fleet route's cost split: `cost = travel_time + service_time`, with
 /// `travel_time = distance / speed`.
 #[derive(Clone, Debug, PartialEq)]

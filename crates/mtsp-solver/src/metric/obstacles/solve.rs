@@ -80,15 +80,7 @@ fn walk(agent: usize, tasks: &[usize], k: usize) -> Vec<usize> {
 /// the first agent, in input order), its legs found by the exact method (fast, unlike a grid).
 fn unbuilt(problem: &Problem, paths: Paths, watch: RunControl) -> Solution {
     let (k, n) = (problem.agents().len(), problem.tasks().len());
-    let mut routes: Vec<Route> = (0..k)
-        .map(|g| Route {
-            agent: g,
-            tasks: Vec::new(),
-            cost: 0.0,
-            path: Vec::new(),
-            detail: None,
-        })
-        .collect();
+    let mut routes: Vec<Route> = (0..k).map(Route::idle).collect();
     let tasks: Vec<usize> = (0..n).collect();
     let w = walk(0, &tasks, k);
     routes[0].path = paths.walks(&[w]).remove(0);
