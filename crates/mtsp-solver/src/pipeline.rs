@@ -8,6 +8,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use crate::bound;
+use crate::construct::balance::{self, Balancer, WIDE_DEPOTS};
 use crate::construct::{depots, giant, partition, warm};
 use crate::improve;
 use crate::metric::neighbors::Candidates;
@@ -20,7 +21,7 @@ use crate::plan::Plan;
 use crate::progress::control::RunControl;
 use crate::progress::{Phase, Silent, StopReason};
 use crate::search;
-use crate::search::fast::Fast;
+use crate::search::fast::{Fast, FAR_SCAN_TASKS};
 use crate::tour;
 use crate::tour::all::{optimize_all, Depth};
 use crate::tour::local::TourOpt;
@@ -160,6 +161,20 @@ pub(crate) fn run(
                 )
             } else {
                 let mut tours = partition();
+                // Large cells of unequal size outlast the passes (`balance`); the wider
+                // candidate lists are built for this step only.
+                let wide = (n > FAR_SCAN_TASKS)
+                    .then(|| match &space {
+                        Space::Plane => Some(Candidates::planar(&points, k, WIDE_DEPOTS, 0)),
+                        Space::Sphere(units) => Some(Candidates::spatial(units, k, WIDE_DEPOTS, 0)),
+                        Space::Paths | Space::Abstract => None,
+                    })
+                    .flatten();
+                if let Some(wide) = wide {
+                    let mut balancer = Balancer::new(m, &cands, &wide, k, &tours);
+                    balancer.run(balance::ROUNDS);
+                    tours = balancer.cells();
+                }
                 let costs = optimize_all(m, &cands, &mut tours, k + n, Depth::Quick);
                 (tours, costs)
             };

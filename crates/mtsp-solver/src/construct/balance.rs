@@ -1,0 +1,252 @@
+//! Rebalancing the nearest-depot partition before any tour is built, for problems of more than
+//! `FAR_SCAN_TASKS` tasks with separate depots on the plane or the sphere.
+//!
+//! Why. With depots spread evenly and tasks in dense clusters (BENCHMARKS.md, 1000 × 100,000
+//! clustered), a depot's Voronoi cell holds anything from no task to several hundred, and the
+//! passes cannot carry that surplus out: a single-task move is accepted only when it lowers the
+//! makespan or, failing that, the total, so work leaves only the longest route, and only into a
+//! neighbour that stays below it. Around a dense cluster every neighbour is as long, and the
+//! routes a few depots away stay short or empty (about one agent in nine idle after the passes
+//! and 60 s of improvement there). The giant tour cut (`depots`) balances along one dimension
+//! only, so at that density it leaves as many agents idle.
+//!
+//! How. Each task goes to the candidate depot (its nearest few) minimising distance plus that
+//! agent's weight, an additively weighted Voronoi diagram whose cells stay compact. Between
+//! rounds each agent's weight moves by its route's estimated excess over the mean, so overloaded
+//! agents shed their border tasks to their neighbours, round after round, and work diffuses out
+//! of the clusters. A route is estimated without building it: the nearest-neighbour forest of
+//! its tasks rooted at its depot (each task priced by the nearest of its candidate neighbours in
+//! the same cell, or the depot if nearer) plus the nearest task's way back, O(n · K) per round.
+//! The step
+//! shrinks over the rounds, and the assignment with the least estimated makespan is kept.
+
+use rayon::prelude::*;
+
+use crate::metric::neighbors::Candidates;
+use crate::metric::Metric;
+
+/// Rounds of reassignment: at 1000 × 100,000 about 1.5 s in all, against the passes' tens.
+pub const ROUNDS: usize = 120;
+
+/// How many nearest depots a task may be handed to. The passes' five keep the cells compact
+/// but leave the surplus of a cluster among the depots nearest it: at 1000 × 100,000 clustered
+/// the first plan's estimated makespan fell to 29 with 16 against 33 with 5 (the passes then
+/// ended at 28.3 against 33.5).
+pub const WIDE_DEPOTS: usize = 16;
+
+/// The first round's weight step, as a share of a route's estimated excess over the mean.
+const STEP: f64 = 0.1;
+
+/// A weighted nearest-depot assignment of every task, and what its rounds need.
+pub struct Balancer<'a, M: Metric> {
+    m: &'a M,
+    cands: &'a Candidates,
+    wide: &'a Candidates,
+    agents: usize,
+    /// Each task's agent.
+    owner: Vec<u32>,
+    weight: Vec<f64>,
+    /// `depot_dist[t][i]`: from task `t`'s `i`-th depot of `wide` to it.
+    depot_dist: Vec<Vec<f64>>,
+    /// `task_dist[t][i]`: from task `t` to its `i`-th neighbour of `cands`.
+    task_dist: Vec<Vec<f64>>,
+}
+
+impl<'a, M: Metric> Balancer<'a, M> {
+    /// Starts from `cells` (each agent's task nodes); a task may move to any depot `wide` lists
+    /// for it, and is priced against the neighbours `cands` lists.
+    pub fn new(
+        m: &'a M,
+        cands: &'a Candidates,
+        wide: &'a Candidates,
+        agents: usize,
+        cells: &[Vec<u32>],
+    ) -> Balancer<'a, M> {
+        let n: usize = cells.iter().map(Vec::len).sum();
+        let mut owner = vec![0u32; n];
+        for (g, cell) in cells.iter().enumerate() {
+            for &t in cell {
+                owner[t as usize - agents] = g as u32;
+            }
+        }
+        let depot_dist = (0..n)
+            .into_par_iter()
+            .map(|t| {
+                wide.depots(t)
+                    .iter()
+                    .map(|&g| m.dist(g as usize, agents + t))
+                    .collect()
+            })
+            .collect();
+        let task_dist = (0..n)
+            .into_par_iter()
+            .map(|t| {
+                cands
+                    .tasks(agents + t)
+                    .iter()
+                    .map(|&u| m.dist(agents + t, u as usize))
+                    .collect()
+            })
+            .collect();
+        Balancer {
+            m,
+            cands,
+            wide,
+            agents,
+            owner,
+            weight: vec![0.0; agents],
+            depot_dist,
+            task_dist,
+        }
+    }
+
+    /// Runs `rounds` rounds of reassignment and keeps the best assignment seen.
+    pub fn run(&mut self, rounds: usize) {
+        let mut est = self.estimate();
+        let mut best = (max(&est), self.owner.clone());
+        for round in 0..rounds {
+            let busy: Vec<f64> = est.iter().copied().filter(|&e| e > 0.0).collect();
+            let mean = busy.iter().sum::<f64>() / busy.len().max(1) as f64;
+            let step = STEP * (1.0 - round as f64 / rounds as f64);
+            for (w, &e) in self.weight.iter_mut().zip(&est) {
+                *w += step * (e - mean);
+            }
+            let weight = &self.weight;
+            let wide = self.wide;
+            let depot_dist = &self.depot_dist;
+            self.owner = (0..self.owner.len())
+                .into_par_iter()
+                .map(|t| {
+                    let mut pick = (f64::INFINITY, 0u32);
+                    for (&g, &d) in wide.depots(t).iter().zip(&depot_dist[t]) {
+                        let c = d + weight[g as usize];
+                        if c < pick.0 {
+                            pick = (c, g);
+                        }
+                    }
+                    pick.1
+                })
+                .collect();
+            est = self.estimate();
+            if max(&est) < best.0 {
+                best = (max(&est), self.owner.clone());
+            }
+        }
+        self.owner = best.1;
+    }
+
+    /// Each agent's task nodes, in ascending order.
+    pub fn cells(&self) -> Vec<Vec<u32>> {
+        let mut out = vec![Vec::new(); self.agents];
+        for (t, &g) in self.owner.iter().enumerate() {
+            out[g as usize].push((self.agents + t) as u32);
+        }
+        out
+    }
+
+    /// Each agent's estimated route length: the nearest-neighbour forest of its tasks rooted at
+    /// its depot plus the way back from its nearest task.
+    fn estimate(&self) -> Vec<f64> {
+        let (m, cands, agents, owner) = (self.m, self.cands, self.agents, &self.owner);
+        let edge: Vec<(f64, f64)> = (0..owner.len())
+            .into_par_iter()
+            .map(|t| {
+                let g = owner[t] as usize;
+                let home = m.dist(g, agents + t);
+                let near = cands
+                    .tasks(agents + t)
+                    .iter()
+                    .zip(&self.task_dist[t])
+                    .filter(|(&u, _)| owner[u as usize - agents] as usize == g)
+                    .map(|(_, &d)| d)
+                    .fold(f64::INFINITY, f64::min);
+                (home.min(near), home)
+            })
+            .collect();
+        let mut load = vec![0.0; agents];
+        let mut back = vec![f64::INFINITY; agents];
+        for (t, &(e, home)) in edge.iter().enumerate() {
+            let g = owner[t] as usize;
+            load[g] += e;
+            back[g] = f64::min(back[g], home);
+        }
+        for g in 0..agents {
+            if back[g].is_finite() {
+                load[g] += back[g];
+            }
+        }
+        load
+    }
+}
+
+/// The largest of `v` (0 if empty).
+fn max(v: &[f64]) -> f64 {
+    v.iter().copied().fold(0.0, f64::max)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::construct::partition::nearest_depot_partition;
+    use crate::metric::Euclid;
+    use crate::tour::all::{optimize_all, Depth};
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// Depots uniform on a 100-side square, tasks in two tight clusters: most depots' cells
+    /// are empty and a few hold everything.
+    fn clustered(agents: usize, tasks: usize) -> Vec<[f64; 2]> {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut points: Vec<[f64; 2]> = (0..agents)
+            .map(|_| [rng.random::<f64>() * 100.0, rng.random::<f64>() * 100.0])
+            .collect();
+        let centres = [[30.0, 40.0], [70.0, 65.0]];
+        points.extend((0..tasks).map(|i| {
+            let c = centres[i % 2];
+            [
+                c[0] + 8.0 * (rng.random::<f64>() - 0.5),
+                c[1] + 8.0 * (rng.random::<f64>() - 0.5),
+            ]
+        }));
+        points
+    }
+
+    #[test]
+    fn balancing_lowers_the_makespan_of_lopsided_cells_and_keeps_every_task_once() {
+        let (k, n) = (40, 2000);
+        let points = clustered(k, n);
+        let m = Euclid::new(points.clone());
+        let cands = Candidates::planar(&points, k, 5, 10);
+        let wide = Candidates::planar(&points, k, WIDE_DEPOTS, 0);
+        let mut cells = nearest_depot_partition(&m, Some(&points), k, n, &cands);
+        let mut balancer = Balancer::new(&m, &cands, &wide, k, &cells);
+        balancer.run(ROUNDS);
+        let mut balanced = balancer.cells();
+        let mut seen: Vec<u32> = balanced.iter().flatten().copied().collect();
+        seen.sort_unstable();
+        assert_eq!(seen, (k as u32..(k + n) as u32).collect::<Vec<_>>());
+        let span = |tours: &mut Vec<Vec<u32>>| {
+            optimize_all(&m, &cands, tours, k + n, Depth::Quick)
+                .into_iter()
+                .fold(0.0, f64::max)
+        };
+        let (before, after) = (span(&mut cells), span(&mut balanced));
+        assert!(after < 0.7 * before, "{after} vs {before}");
+    }
+
+    #[test]
+    fn balancing_is_deterministic() {
+        let (k, n) = (20, 600);
+        let points = clustered(k, n);
+        let m = Euclid::new(points.clone());
+        let cands = Candidates::planar(&points, k, 5, 10);
+        let wide = Candidates::planar(&points, k, WIDE_DEPOTS, 0);
+        let cells = nearest_depot_partition(&m, Some(&points), k, n, &cands);
+        let run = || {
+            let mut balancer = Balancer::new(&m, &cands, &wide, k, &cells);
+            balancer.run(ROUNDS);
+            balancer.cells()
+        };
+        assert_eq!(run(), run());
+    }
+}
