@@ -157,6 +157,7 @@ pub(crate) fn run(
                     planar.then_some(&points[..]),
                     k,
                     k + n,
+                    budgeted,
                 )
             } else {
                 let mut tours = partition();
