@@ -1,3 +1,4 @@
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 use super::*;
@@ -106,12 +107,37 @@ async fn a_job_runs_from_the_store_and_its_solution_and_events_are_stored() {
     jobs.abort();
 }
 
+/// Set once `noted_until_stopped` has begun: a job is `running` in the store as soon as it is
+/// claimed, before a worker has started its solve, and a cancel in between rightly leaves no
+/// plan (nothing ran), so a test of what a cancelled run keeps waits for this.
+static SOLVING: AtomicBool = AtomicBool::new(false);
+
+fn noted_until_stopped(
+    p: &Problem,
+    o: &Options,
+    obs: &mut dyn Observer,
+    stop: &StopSignal,
+) -> Solution {
+    SOLVING.store(true, Ordering::SeqCst);
+    until_stopped(p, o, obs, stop)
+}
+
 #[tokio::test]
 async fn a_cancelled_queued_job_never_starts_and_a_running_one_keeps_its_best() {
-    let jobs = start(settings(until_stopped)).await;
+    let jobs = start(settings(noted_until_stopped)).await;
     let o = Owner::anonymous();
     let first = submit(&jobs).await.unwrap();
     wait(&jobs, first.id, |s| s == JobStatus::Running).await;
+    for _ in 0..2000 {
+        if SOLVING.load(Ordering::SeqCst) {
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(10)).await;
+    }
+    assert!(
+        SOLVING.load(Ordering::SeqCst),
+        "the first job's solve began"
+    );
     let second = submit(&jobs).await.unwrap();
     jobs.cancel(&o, second.id).await.unwrap().unwrap();
     let v = jobs.get(&o, second.id).await.unwrap().unwrap();
