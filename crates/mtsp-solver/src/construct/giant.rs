@@ -84,9 +84,10 @@ const SETTLE_ROUNDS: usize = 8;
 /// follows), the petals are the start in the plane, whichever is shorter now: the phase keeps
 /// the partition's shape and reworks its boundaries, and from the giant cut, whose pieces reach
 /// their far sections by bare legs from the depot, it cannot reach the petals' (He & Hao Set II
-/// at 60,000 iterations, BENCHMARKS.md: petals ended lower on every row, rl5915 m=10 by 3.5%,
-/// fnl4461 m=20 by 5.2%, although they began 6.6% and 9.8% above the giant cut). Otherwise the
-/// shorter plan wins.
+/// at 60,000 iterations, BENCHMARKS.md: petals ended lower on 13 of 14 rows, rl5915 m=10 by
+/// 3.5%, fnl4461 m=20 by 5.2%, although they began 6.6% and 9.8% above the giant cut; not on
+/// clustered fields cut into few sectors, fl1400 m=3 2.4% higher). Otherwise the shorter plan
+/// wins.
 pub fn build(
     m: &impl Metric,
     cands: &Candidates,
