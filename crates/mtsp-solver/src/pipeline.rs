@@ -158,7 +158,6 @@ pub(crate) fn run(
                     planar.then_some(&points[..]),
                     k,
                     k + n,
-                    budgeted,
                 )
             } else {
                 let mut tours = partition();
