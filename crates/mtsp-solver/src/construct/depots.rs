@@ -21,13 +21,10 @@
 //! fallback that always fits.
 
 use crate::construct::giant::giant_order;
+use crate::construct::line::{bisect, Line};
 use crate::metric::neighbors::Candidates;
 use crate::metric::Metric;
-use crate::tour::local::{Seeds, TourOpt};
-use crate::tour::tour_cost;
-
-/// Bisection steps at most; it stops once T is pinned to 1e-9 of itself.
-const BISECTION_STEPS: usize = 60;
+use crate::tour::local::TourOpt;
 
 /// At most this many starting points of the cyclic tour are tried.
 const ROTATIONS: usize = 16;
@@ -45,18 +42,7 @@ pub fn build(
     let tasks: Vec<u32> = (agents as u32..nodes as u32).collect();
     let order = giant_order(m, cands, opt, &tasks, nodes);
     let mut tours = cut(m, cands, &order, agents);
-    let costs = tours
-        .iter_mut()
-        .enumerate()
-        .map(|(g, tour)| {
-            if tour.is_empty() {
-                0.0
-            } else {
-                opt.optimize(m, cands, g, tour, Seeds::All);
-                tour_cost(m, g, tour)
-            }
-        })
-        .collect();
+    let costs = opt.optimize_each(m, cands, &mut tours);
     (tours, costs)
 }
 
@@ -94,34 +80,8 @@ fn places(m: &impl Metric, cands: &Candidates, order: &[u32], agents: usize) -> 
     best.into_iter().map(|(_, i)| i).collect()
 }
 
-/// A linear order of tasks with its path-length prefix sums.
-struct Line<'a, M: Metric> {
-    m: &'a M,
-    order: &'a [u32],
-    /// `prefix[i]` is the length of `order[0] → … → order[i]`.
-    prefix: Vec<f64>,
-}
-
-impl<'a, M: Metric> Line<'a, M> {
-    fn new(m: &'a M, order: &'a [u32]) -> Line<'a, M> {
-        let mut prefix = Vec::with_capacity(order.len());
-        let mut sum = 0.0;
-        for (i, &t) in order.iter().enumerate() {
-            if i > 0 {
-                sum += m.dist(order[i - 1] as usize, t as usize);
-            }
-            prefix.push(sum);
-        }
-        Line { m, order, prefix }
-    }
-
-    /// The length of agent `a`'s trip serving `order[i..=j]`.
-    fn trip(&self, a: usize, i: usize, j: usize) -> f64 {
-        self.m.dist(a, self.order[i] as usize)
-            + (self.prefix[j] - self.prefix[i])
-            + self.m.dist(self.order[j] as usize, a)
-    }
-
+/// The exact cut of a giant order among agents at separate depots, in a given agent sequence.
+impl<M: Metric> Line<'_, M> {
     /// Where each agent of `seq`'s piece ends (exclusive), each taking in turn the longest run
     /// of the remaining tasks within `bound`, if that serves every task.
     fn cuts(&self, seq: &[usize], bound: f64) -> Option<Vec<usize>> {
@@ -161,21 +121,8 @@ impl<'a, M: Metric> Line<'a, M> {
         // The first agent alone: in a metric every later bound is at most this.
         let mut alone = vec![n; seq.len()];
         let whole = self.trip(seq[0], 0, n - 1);
-        let (mut lo, mut hi) = (0.0, whole);
-        let mut best = self.cuts(seq, hi).unwrap_or_else(|| alone.clone());
-        for _ in 0..BISECTION_STEPS {
-            if hi - lo <= 1e-9 * hi {
-                break;
-            }
-            let mid = 0.5 * (lo + hi);
-            match self.cuts(seq, mid) {
-                Some(c) => {
-                    best = c;
-                    hi = mid;
-                }
-                None => lo = mid,
-            }
-        }
+        let best = self.cuts(seq, whole).unwrap_or_else(|| alone.clone());
+        let best = bisect(0.0, whole, best, |bound| self.cuts(seq, bound));
         let span = self.makespan(seq, &best);
         // Only without the triangle inequality can a bounded cut be longer than one trip.
         if whole < span {
@@ -239,6 +186,7 @@ mod tests {
 
     use super::*;
     use crate::metric::{Euclid, Matrix, UserMatrix};
+    use crate::tour::tour_cost;
 
     /// The least makespan over every way to cut `order` (not rotated) into consecutive, possibly
     /// empty pieces for the agents of `seq` in that order, by brute force.

@@ -14,7 +14,6 @@ use crate::metric::Metric;
 use crate::plan::objective::Objective;
 use crate::tour::local::{Seeds, TourOpt};
 use crate::tour::three_opt::ThreeOpt;
-use crate::tour::tour_cost;
 
 /// Whether every agent starts from the same place, which is when a split is a plan.
 ///
@@ -182,18 +181,7 @@ fn cut(
 ) -> (Vec<Vec<u32>>, Vec<f64>) {
     let mut trips = split(m, 0, order, agents);
     trips.resize(agents, Vec::new());
-    let costs = trips
-        .iter_mut()
-        .enumerate()
-        .map(|(g, tour)| {
-            if tour.is_empty() {
-                0.0
-            } else {
-                opt.optimize(m, cands, g, tour, Seeds::All);
-                tour_cost(m, g, tour)
-            }
-        })
-        .collect();
+    let costs = opt.optimize_each(m, cands, &mut trips);
     (trips, costs)
 }
 
@@ -203,6 +191,7 @@ mod tests {
 
     use super::*;
     use crate::metric::{Euclid, Matrix, UserMatrix};
+    use crate::tour::tour_cost;
 
     #[test]
     fn resplit_balances_a_lopsided_plan() {

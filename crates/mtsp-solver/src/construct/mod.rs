@@ -7,6 +7,7 @@ pub mod balance;
 pub mod depots;
 pub mod giant;
 mod greedy_edge;
+mod line;
 pub mod partition;
 mod split;
 pub mod warm;

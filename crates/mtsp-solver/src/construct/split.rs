@@ -14,52 +14,34 @@
 //! bound, so bisection stays a sound search; the whole order as one trip is the fallback that
 //! always fits, and the answer is never longer than it.
 
+use crate::construct::line::{bisect, Line};
 use crate::metric::Metric;
-
-/// Bisection steps at most; it stops once T is pinned to 1e-9 of itself, below any gain worth
-/// a move.
-const BISECTION_STEPS: usize = 60;
 
 /// At most this many starting points of the cyclic order are tried.
 const ROTATIONS: usize = 16;
 
-/// A giant order of task nodes with its path-length prefix sums, seen from `depot`.
+/// A giant order of task nodes, seen from `depot`.
 struct Giant<'a, M: Metric> {
-    m: &'a M,
+    line: Line<'a, M>,
     depot: usize,
-    order: &'a [u32],
-    /// `prefix[i]` is the length of `order[0] → … → order[i]`.
-    prefix: Vec<f64>,
 }
 
 impl<'a, M: Metric> Giant<'a, M> {
     fn new(m: &'a M, depot: usize, order: &'a [u32]) -> Giant<'a, M> {
-        let mut prefix = Vec::with_capacity(order.len());
-        let mut sum = 0.0;
-        for (i, &t) in order.iter().enumerate() {
-            if i > 0 {
-                sum += m.dist(order[i - 1] as usize, t as usize);
-            }
-            prefix.push(sum);
-        }
         Giant {
-            m,
+            line: Line::new(m, order),
             depot,
-            order,
-            prefix,
         }
     }
 
     /// The length of the trip serving `order[i..=j]`.
     fn trip(&self, i: usize, j: usize) -> f64 {
-        self.m.dist(self.depot, self.order[i] as usize)
-            + (self.prefix[j] - self.prefix[i])
-            + self.m.dist(self.order[j] as usize, self.depot)
+        self.line.trip(self.depot, i, j)
     }
 
     /// The starts of the trips that fill each trip up to `bound`, if at most `trips` suffice.
     fn cuts(&self, bound: f64, trips: usize) -> Option<Vec<usize>> {
-        let n = self.order.len();
+        let n = self.line.order.len();
         let mut starts = Vec::with_capacity(trips);
         let mut i = 0;
         while i < n {
@@ -79,9 +61,9 @@ impl<'a, M: Metric> Giant<'a, M> {
     /// The cut with the least makespan (exactly so in a metric), and that makespan as the cut's
     /// trips price it.
     fn best_cuts(&self, trips: usize) -> (Vec<usize>, f64) {
-        let n = self.order.len();
+        let n = self.line.order.len();
         let whole = self.trip(0, n - 1);
-        let mut lo = (0..n).map(|i| self.trip(i, i)).fold(0.0, f64::max);
+        let lo = (0..n).map(|i| self.trip(i, i)).fold(0.0, f64::max);
         let mut hi = whole;
         // In a metric this cut exists; otherwise the whole order as one trip is the cut at `hi`.
         let mut best = self.cuts(hi, trips).unwrap_or_else(|| vec![0]);
@@ -89,19 +71,7 @@ impl<'a, M: Metric> Giant<'a, M> {
             best = c;
             hi = lo;
         }
-        for _ in 0..BISECTION_STEPS {
-            if hi - lo <= 1e-9 * hi {
-                break;
-            }
-            let mid = 0.5 * (lo + hi);
-            match self.cuts(mid, trips) {
-                Some(c) => {
-                    best = c;
-                    hi = mid;
-                }
-                None => lo = mid,
-            }
-        }
+        let best = bisect(lo, hi, best, |bound| self.cuts(bound, trips));
         let span = self.makespan(&best);
         // Only without the triangle inequality can a bounded cut (found at a bound `lo` above
         // `whole`) be longer than the single trip.
@@ -112,7 +82,7 @@ impl<'a, M: Metric> Giant<'a, M> {
     }
 
     fn makespan(&self, starts: &[usize]) -> f64 {
-        let n = self.order.len();
+        let n = self.line.order.len();
         (0..starts.len())
             .map(|s| {
                 let end = starts.get(s + 1).map_or(n, |&e| e) - 1;

@@ -51,6 +51,29 @@ impl TourOpt {
         self.optimize_priced(m, cands, depot, tour, seeds, None)
     }
 
+    /// `optimize` on every non-empty tour of `tours` (agent `g` drives `tours[g]`), one after
+    /// another, and their exact costs: the last step of a fresh cut, whose trips are optimised
+    /// on the caller's thread (a cut inside the improvement phase runs on a worker's).
+    pub fn optimize_each(
+        &mut self,
+        m: &impl Metric,
+        cands: &Candidates,
+        tours: &mut [Vec<u32>],
+    ) -> Vec<f64> {
+        tours
+            .iter_mut()
+            .enumerate()
+            .map(|(g, tour)| {
+                if tour.is_empty() {
+                    0.0
+                } else {
+                    self.optimize(m, cands, g, tour, Seeds::All);
+                    tour_cost(m, g, tour)
+                }
+            })
+            .collect()
+    }
+
     /// `optimize` for a tour whose length the caller already knows, at least roughly (a
     /// priced move's estimate): it only scales the rounding noise a move must beat, and a
     /// search trying a move per task saves an O(route) sum per trial.
