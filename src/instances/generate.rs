@@ -49,23 +49,8 @@ pub fn generate(layout: Layout, agents: usize, tasks: usize, size: f64, seed: u6
         }
         _ => (0..tasks).map(|_| uniform(&mut rng)).collect(),
     };
-    let agents = depots
-        .into_iter()
-        .enumerate()
-        .map(|(i, depot)| Agent {
-            id: format!("a{i}"),
-            depot,
-        })
-        .collect();
-    let tasks = locations
-        .into_iter()
-        .enumerate()
-        .map(|(i, location)| Task {
-            id: format!("t{i}"),
-            location,
-        })
-        .collect();
-    Problem::new(agents, tasks, Distance::Euclidean).expect("generated problems are valid")
+    Problem::at_points(&depots, &locations, Distance::Euclidean)
+        .expect("generated problems are valid")
 }
 
 /// The multi-depot family of BENCHMARKS.md: every point of `points` (a TSPLIB or He & Hao
@@ -198,19 +183,9 @@ pub fn generate_obstacles(
             return p;
         }
     };
-    let agents = (0..agents)
-        .map(|i| Agent {
-            id: format!("a{i}"),
-            depot: free(&mut rng),
-        })
-        .collect();
-    let tasks = (0..tasks)
-        .map(|i| Task {
-            id: format!("t{i}"),
-            location: free(&mut rng),
-        })
-        .collect();
-    Problem::new(agents, tasks, Distance::Obstacles(Arc::new(obstacles)))
+    let depots: Vec<[f64; 2]> = (0..agents).map(|_| free(&mut rng)).collect();
+    let places: Vec<[f64; 2]> = (0..tasks).map(|_| free(&mut rng)).collect();
+    Problem::at_points(&depots, &places, Distance::Obstacles(Arc::new(obstacles)))
         .expect("generated problems are valid")
 }
 

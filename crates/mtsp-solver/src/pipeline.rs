@@ -356,7 +356,6 @@ fn finish(
 mod tests {
     use super::*;
     use crate::metric::Euclid;
-    use crate::model::problem::{Agent, Task};
     use crate::progress::StopSignal;
     use crate::Distance;
 
@@ -364,21 +363,10 @@ mod tests {
     /// middle depot's Voronoi cell holds most tasks.
     fn lopsided() -> Problem {
         let depots = [[5.0, 5.0], [12.0, 4.0], [55.0, 60.0]];
-        let agents = depots
-            .iter()
-            .enumerate()
-            .map(|(i, &depot)| Agent {
-                id: format!("a{i}"),
-                depot,
-            })
+        let places: Vec<[f64; 2]> = (0..300)
+            .map(|i| [(i * 37 % 101) as f64, (i * 61 % 103) as f64])
             .collect();
-        let tasks = (0..300)
-            .map(|i| Task {
-                id: format!("t{i}"),
-                location: [(i * 37 % 101) as f64, (i * 61 % 103) as f64],
-            })
-            .collect();
-        Problem::new(agents, tasks, Distance::Euclidean).unwrap()
+        Problem::at_points(&depots, &places, Distance::Euclidean).unwrap()
     }
 
     /// The makespan `fast` reached with `options` (an iteration budget) from the partition

@@ -1,8 +1,7 @@
 //! Inputs the `solve` fuzz target (fuzz/) found crashing the solver, kept as regressions: each
 //! solves, and the checker accepts the plan.
 
-use mtsp_solver::{check, solve, Agent, Algorithm, Distance, Options, Problem, Silent};
-use mtsp_solver::{StopSignal, Task};
+use mtsp_solver::{check, solve, Algorithm, Distance, Options, Problem, Silent, StopSignal};
 
 /// fuzz/artifacts/solve/crash-39ced5ac…: one agent, Euclidean, one task ~1e16 away. The costs
 /// are finite, but rounding at that magnitude breaks the triangle inequality, and the split's
@@ -22,19 +21,7 @@ fn a_task_far_beyond_the_others_breaks_no_assumption_of_the_split() {
         [75.54340822272636, 1.5810131804616656],
         [64.02601154763856, 22.144773050700184],
     ];
-    let agents = vec![Agent {
-        id: "a0".into(),
-        depot,
-    }];
-    let tasks = locations
-        .iter()
-        .enumerate()
-        .map(|(i, &location)| Task {
-            id: format!("t{i}"),
-            location,
-        })
-        .collect();
-    let problem = Problem::new(agents, tasks, Distance::Euclidean).unwrap();
+    let problem = Problem::at_points(&[depot], &locations, Distance::Euclidean).unwrap();
     for algorithm in [Algorithm::Paper, Algorithm::Fast] {
         let options = Options {
             algorithm,

@@ -246,6 +246,32 @@ impl Problem {
         Problem::with_fleet(agents, tasks, distance, None)
     }
 
+    /// `new` for agents at `depots` and tasks at `places`, named by position (`a0…`, `t0…`):
+    /// how generated problems and most tests are built.
+    pub fn at_points(
+        depots: &[[f64; 2]],
+        places: &[[f64; 2]],
+        distance: Distance,
+    ) -> Result<Problem, ProblemError> {
+        let agents = depots
+            .iter()
+            .enumerate()
+            .map(|(i, &depot)| Agent {
+                id: format!("a{i}"),
+                depot,
+            })
+            .collect();
+        let tasks = places
+            .iter()
+            .enumerate()
+            .map(|(i, &location)| Task {
+                id: format!("t{i}"),
+                location,
+            })
+            .collect();
+        Problem::new(agents, tasks, distance)
+    }
+
     /// `new` with the heterogeneous-fleet fields: their points are checked like depots (finite,
     /// in range, not inside a polygon, connected to the rest by free space), their matrix rows
     /// must exist, speeds must be positive.

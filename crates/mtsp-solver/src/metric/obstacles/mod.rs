@@ -497,7 +497,7 @@ mod tests {
     use super::*;
     use crate::check::{check, Cost, Fault};
     use crate::metric::Metric;
-    use crate::model::problem::{Agent, Problem, Task};
+    use crate::model::problem::Problem;
     use crate::{solve, Distance, Options, Silent, StopSignal};
     use std::sync::Arc;
 
@@ -719,23 +719,7 @@ mod tests {
         places: &[[f64; 2]],
         o: Obstacles,
     ) -> Result<Problem, Vec<String>> {
-        let agents = depots
-            .iter()
-            .enumerate()
-            .map(|(i, &depot)| Agent {
-                id: format!("a{i}"),
-                depot,
-            })
-            .collect();
-        let tasks = places
-            .iter()
-            .enumerate()
-            .map(|(i, &location)| Task {
-                id: format!("t{i}"),
-                location,
-            })
-            .collect();
-        Problem::new(agents, tasks, Distance::Obstacles(Arc::new(o)))
+        Problem::at_points(depots, places, Distance::Obstacles(Arc::new(o)))
             .map_err(|e| e.errors.iter().map(|f| f.to_string()).collect())
     }
 
