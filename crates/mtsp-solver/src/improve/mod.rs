@@ -25,7 +25,7 @@ use crate::plan::objective::{Objective, RouteCosts};
 use crate::plan::Plan;
 use crate::progress::control::RunControl;
 use crate::progress::{Phase, StopReason, StopSignal};
-use crate::search::fast::FAR_SCAN_TASKS;
+use crate::search::fast::{keeps_floor, FAR_SCAN_TASKS, FLOOR_SHARE};
 use crate::tour::all::{optimize_routes, Depth};
 use crate::tour::local::{Seeds, TourOpt};
 
@@ -226,7 +226,19 @@ impl<'a, M: Metric> Worker<'a, M> {
         let threshold = -temperature * rng.random::<f64>().max(f64::MIN_POSITIVE).ln();
         self.rng = rng;
         self.iterations += 1;
-        if delta < threshold {
+        // At scale a step may not shrink a route below the floor (`FLOOR_SHARE`), as in the
+        // passes: emptying a short route costs the score almost nothing, and the agent is then
+        // lost to the balance.
+        let floor = if self.far_scan {
+            0.0
+        } else {
+            FLOOR_SHARE * self.plan.loads.total() / self.agents as f64
+        };
+        let floored = self
+            .saved
+            .iter()
+            .all(|&(r, _, old)| keeps_floor(floor, old, self.plan.loads.cost(r)));
+        if delta < threshold && floored {
             for i in 0..self.saved.len() {
                 let r = self.saved[i].0;
                 self.plan.reindex(r);

@@ -208,7 +208,11 @@ impl<M: Metric> Fast<'_, M> {
             Seeds::Only(&seeds),
             Some(cost_g),
         );
-        if plan.loads.after(r, c_from, g, c_to).better_than(&current) {
+        let floor = self.floor(plan);
+        if plan.loads.after(r, c_from, g, c_to).better_than(&current)
+            && super::fast::keeps_floor(floor, plan.loads.cost(r), c_from)
+            && super::fast::keeps_floor(floor, plan.loads.cost(g), c_to)
+        {
             self.commit(plan, r, c_from, g, c_to);
             true
         } else {

@@ -40,6 +40,20 @@ pub(crate) const FAR_SCAN_TASKS: usize = 20_000;
 /// How many of a task's nearest tasks lend their agent as a candidate.
 const ROUTE_NEIGHBOURS: usize = 6;
 
+/// At scale (`FAR_SCAN_TASKS`), no move leaves a route shorter than this share of the mean
+/// route, unless it was already that short and does not shrink: a short route far from the
+/// others saves total by giving its tasks, one by one, to neighbours below the makespan until
+/// it is empty, and an idle agent is capacity lost where the makespan needs it. On the 1000 ×
+/// 100,000 clustered problem 60 agents ended idle without it; measured at 0, 0.1, 0.15, 0.2,
+/// 0.3 and 0.5 (BENCHMARKS.md, "Idle agents").
+pub(crate) const FLOOR_SHARE: f64 = 0.2;
+
+/// Whether a route going from `old` to `new` keeps the `floor`: it stays above it, or it was
+/// below and does not shrink.
+pub(crate) fn keeps_floor(floor: f64, old: f64, new: f64) -> bool {
+    new >= floor || new >= old
+}
+
 pub struct Fast<'a, M: Metric> {
     pub m: &'a M,
     pub cands: &'a Candidates,
@@ -54,7 +68,7 @@ pub struct Fast<'a, M: Metric> {
     pub(super) prefix: Vec<Vec<f64>>,
     pub(super) fresh: Vec<bool>,
     /// Whether routes without a task near the inserted one are scanned in full
-    /// (`FAR_SCAN_TASKS`).
+    /// (`FAR_SCAN_TASKS`), and whether routes may shrink below `FLOOR_SHARE` of the mean.
     far_scan: bool,
 }
 
@@ -71,6 +85,16 @@ impl<'a, M: Metric> Fast<'a, M> {
             prefix: vec![Vec::new(); agents],
             fresh: vec![false; agents],
             far_scan: nodes - agents <= FAR_SCAN_TASKS,
+        }
+    }
+
+    /// Below this length a route may not shrink (`FLOOR_SHARE` of the mean); zero up to
+    /// `FAR_SCAN_TASKS`, so smaller problems take exactly the old path.
+    pub(super) fn floor(&self, plan: &Plan) -> f64 {
+        if self.far_scan {
+            0.0
+        } else {
+            FLOOR_SHARE * plan.loads.total() / self.agents as f64
         }
     }
 
@@ -152,6 +176,10 @@ impl<'a, M: Metric> Fast<'a, M> {
         } else {
             plan.loads.cost(r) + m.dist(prev, next) - m.dist(prev, t) - m.dist(t, next)
         };
+        let floor = self.floor(plan);
+        if !keeps_floor(floor, plan.loads.cost(r), cost_r) {
+            return false;
+        }
         self.collect_targets(plan, t, r);
         let current = plan.loads.objective();
         let mut best: Option<(Objective, usize, usize, f64)> = None;
@@ -196,7 +224,9 @@ impl<'a, M: Metric> Fast<'a, M> {
             Seeds::Only(&[t as u32]),
             Some(cost_g),
         );
-        if plan.loads.after(r, c_from, g, c_to).better_than(&current) {
+        if plan.loads.after(r, c_from, g, c_to).better_than(&current)
+            && keeps_floor(floor, plan.loads.cost(r), c_from)
+        {
             self.commit(plan, r, c_from, g, c_to);
             true
         } else {
@@ -322,6 +352,46 @@ mod tests {
         let mut into = plan.tours[1].clone();
         into.insert(q, t as u32);
         assert!((tour_cost(&m, 1, &into) - plan.loads.cost(1) - added).abs() < 1e-9);
+    }
+
+    #[test]
+    fn at_scale_a_short_route_is_not_emptied_to_save_total() {
+        // Agent 1 serves one task just off agent 0's row; agent 2's long column is the
+        // makespan. Giving the task to agent 0 saves total and keeps the makespan: taken on
+        // a small problem, refused at scale, where agent 1 would end below the floor.
+        let k = 3;
+        let mut pts: Vec<[f64; 2]> = vec![[0.0, 0.0], [3.0, 3.0], [100.0, 0.0]];
+        let row: Vec<u32> = (1..=5)
+            .map(|i| {
+                pts.push([i as f64, 0.0]);
+                (pts.len() - 1) as u32
+            })
+            .collect();
+        let t = pts.len();
+        pts.push([3.5, 0.5]);
+        let column: Vec<u32> = (1..=30)
+            .map(|i| {
+                pts.push([100.0, i as f64]);
+                (pts.len() - 1) as u32
+            })
+            .collect();
+        let m = Euclid::new(pts.clone());
+        let cands = Candidates::planar(&pts, k, 2, 6);
+        let tours = vec![row, vec![t as u32], column];
+        let costs: Vec<f64> = tours
+            .iter()
+            .enumerate()
+            .map(|(g, x)| tour_cost(&m, g, x))
+            .collect();
+        let mut fast = Fast::new(&m, &cands, k, pts.len());
+        fast.far_scan = false;
+        let mut plan = Plan::new(tours.clone(), costs.clone(), pts.len());
+        assert!(!fast.migrate(&mut plan, t));
+        assert_eq!(plan.tours, tours);
+        fast.far_scan = true;
+        assert!(fast.migrate(&mut plan, t));
+        assert!(plan.tours[1].is_empty() && plan.route_of[t] == 0);
+        assert!(plan.loads.total() < costs.iter().sum::<f64>());
     }
 
     #[test]
