@@ -25,7 +25,7 @@ use crate::plan::objective::{Objective, RouteCosts};
 use crate::plan::Plan;
 use crate::progress::control::RunControl;
 use crate::progress::{Phase, StopReason, StopSignal};
-use crate::search::fast::{keeps_floor, FAR_SCAN_TASKS, FLOOR_SHARE};
+use crate::search::fast::{keeps_floor, route_floor, FAR_SCAN_TASKS};
 use crate::tour::all::{optimize_routes, Depth};
 use crate::tour::local::{Seeds, TourOpt};
 
@@ -226,14 +226,10 @@ impl<'a, M: Metric> Worker<'a, M> {
         let threshold = -temperature * rng.random::<f64>().max(f64::MIN_POSITIVE).ln();
         self.rng = rng;
         self.iterations += 1;
-        // At scale a step may not shrink a route below the floor (`FLOOR_SHARE`), as in the
+        // At scale a step may not shrink a route below the floor (`route_floor`), as in the
         // passes: emptying a short route costs the score almost nothing, and the agent is then
         // lost to the balance.
-        let floor = if self.far_scan {
-            0.0
-        } else {
-            FLOOR_SHARE * self.plan.loads.total() / self.agents as f64
-        };
+        let floor = route_floor(self.far_scan, &self.plan.loads, self.agents);
         let floored = self
             .saved
             .iter()

@@ -18,7 +18,7 @@ use rand_chacha::ChaCha8Rng;
 use super::{close_pass, PassEnd};
 use crate::metric::neighbors::Candidates;
 use crate::metric::Metric;
-use crate::plan::objective::Objective;
+use crate::plan::objective::{Objective, RouteCosts};
 use crate::plan::Plan;
 use crate::progress::control::RunControl;
 use crate::progress::{Phase, StopReason};
@@ -47,6 +47,17 @@ const ROUTE_NEIGHBOURS: usize = 6;
 /// 100,000 clustered problem 60 agents ended idle without it; measured at 0, 0.1, 0.15, 0.2,
 /// 0.3 and 0.5 (BENCHMARKS.md, "Idle agents").
 pub(crate) const FLOOR_SHARE: f64 = 0.2;
+
+/// Below this length a route may not shrink: `FLOOR_SHARE` of the mean of `loads`, and zero
+/// when the problem is `small` (up to `FAR_SCAN_TASKS`), so smaller problems take exactly the
+/// old path. The passes and the improvement phase both ask here.
+pub(crate) fn route_floor(small: bool, loads: &RouteCosts, agents: usize) -> f64 {
+    if small {
+        0.0
+    } else {
+        FLOOR_SHARE * loads.total() / agents as f64
+    }
+}
 
 /// Whether a route going from `old` to `new` keeps the `floor`: it stays above it, or it was
 /// below and does not shrink.
@@ -88,14 +99,9 @@ impl<'a, M: Metric> Fast<'a, M> {
         }
     }
 
-    /// Below this length a route may not shrink (`FLOOR_SHARE` of the mean); zero up to
-    /// `FAR_SCAN_TASKS`, so smaller problems take exactly the old path.
+    /// The passes' `route_floor` for `plan`.
     pub(super) fn floor(&self, plan: &Plan) -> f64 {
-        if self.far_scan {
-            0.0
-        } else {
-            FLOOR_SHARE * plan.loads.total() / self.agents as f64
-        }
+        route_floor(self.far_scan, &plan.loads, self.agents)
     }
 
     /// Replaces tours `a` and `b` of `plan` by the trial tours, whose prefixes are then stale.
