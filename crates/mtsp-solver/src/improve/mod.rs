@@ -87,6 +87,10 @@ pub(super) struct Worker<'a, M: Metric> {
     /// longest route only; at scale, many routes sit near the makespan and ruins start in any
     /// of those above the target.
     far_scan: bool,
+    /// Whether agents sit at separate depots, so that a ruin seeded in a long route may also
+    /// free room in the routes of the seed's candidate depots (`ruin::DEPOT_RUIN`); at one
+    /// shared depot every agent is a candidate and the lists name arbitrary routes.
+    depot_ruin: bool,
     target: f64,
     score: f64,
     best: (Vec<Vec<u32>>, Vec<f64>),
@@ -108,6 +112,7 @@ impl<'a, M: Metric> Worker<'a, M> {
         agents: usize,
         plan: &Plan,
         seed: u64,
+        depot_ruin: bool,
     ) -> Worker<'a, M> {
         let nodes = plan.route_of.len();
         let mut w = Worker {
@@ -123,6 +128,7 @@ impl<'a, M: Metric> Worker<'a, M> {
             empty: Default::default(),
             rng: ChaCha8Rng::seed_from_u64(seed),
             far_scan: nodes - agents <= FAR_SCAN_TASKS,
+            depot_ruin,
             target: 0.0,
             score: 0.0,
             best: (plan.tours.clone(), plan.loads.costs().to_vec()),
@@ -305,7 +311,7 @@ pub fn improve<M: Metric>(
     let mut workers: Vec<Worker<M>> = (0..threads)
         .map(|i| {
             let seed = budget.seed ^ (0x9E37_79B9_7F4A_7C15u64.wrapping_mul(i as u64 + 1));
-            Worker::new(m, cands, agents, &plan, seed)
+            Worker::new(m, cands, agents, &plan, seed, !shared)
         })
         .collect();
     let mut best = (plan.tours.clone(), plan.loads.costs().to_vec());

@@ -14,6 +14,14 @@ const MAX_STRING: usize = 10;
 /// Average number of tasks removed per ruin.
 const AVERAGE_REMOVED: f64 = 10.0;
 
+/// The chance that a ruin seeded in a long route also takes a string from the route of each of
+/// the seed's candidate depots (separate depots only). A task far from every depot (a corner)
+/// can leave the longest route only for an agent whose route has room for it, and those
+/// agents' tasks are near their own depots, not near the task: a ruin of the task's neighbours
+/// alone never frees that room, and the search sat at the corner's makespan for 50,000
+/// iterations (1000 × 5000, BENCHMARKS.md "Re-planning").
+const DEPOT_RUIN: f64 = 0.5;
+
 impl<M: Metric> Worker<'_, M> {
     /// At scale, a route above the target, uniformly, or the longest when none is: with many
     /// routes near the makespan (1000 agents) the longest alone changes with every move among
@@ -40,11 +48,13 @@ impl<M: Metric> Worker<'_, M> {
     pub(super) fn ruin(&mut self, rng: &mut ChaCha8Rng) {
         let k = self.agents;
         let n = self.plan.route_of.len() - k;
+        let mut in_long = false;
         let seed = if rng.random_bool(0.5) {
             let route = &self.plan.tours[self.pick_long_route(rng)];
             if route.is_empty() {
                 (k + rng.random_range(0..n)) as u32
             } else {
+                in_long = true;
                 route[rng.random_range(0..route.len())]
             }
         } else {
@@ -62,9 +72,28 @@ impl<M: Metric> Worker<'_, M> {
         let l_max = (MAX_STRING as f64).min(mean_len);
         let max_strings = (4.0 * AVERAGE_REMOVED / (1.0 + l_max) - 1.0).max(1.0);
         let strings = rng.random_range(1.0..=max_strings).floor() as usize;
-        let neighbours: Vec<u32> = std::iter::once(seed)
-            .chain(self.cands.tasks(seed as usize).iter().copied())
-            .collect();
+        let mut neighbours: Vec<u32> = vec![seed];
+        if in_long && self.depot_ruin && rng.random_bool(DEPOT_RUIN) {
+            let home = self.plan.route_of[seed as usize];
+            // From each such route, the string around its task nearest the seed.
+            let to_seed = |u: u32| self.m.dist(u as usize, seed as usize);
+            for &g in self.cands.depots(seed as usize - k) {
+                if g == home {
+                    continue;
+                }
+                let tour = &self.plan.tours[g as usize];
+                if let Some(near) = tour
+                    .iter()
+                    .copied()
+                    .min_by(|&a, &b| to_seed(a).total_cmp(&to_seed(b)))
+                {
+                    neighbours.push(near);
+                }
+            }
+        }
+        // Every route named takes part: the room has to come from all of them at once.
+        let strings = strings.max(neighbours.len());
+        neighbours.extend(self.cands.tasks(seed as usize).iter().copied());
         let mut done = 0;
         for u in neighbours {
             if done == strings {
@@ -139,7 +168,7 @@ mod tests {
             .map(|(g, t)| tour_cost(&m, g, t))
             .collect();
         let plan = Plan::new(tours, costs, pts.len());
-        let mut w = Worker::new(&m, &cands, k, &plan, 7);
+        let mut w = Worker::new(&m, &cands, k, &plan, 7, true);
         // Routes 1 and 3 (costs 18 and 16) are above 12; 0 and 2 are not.
         w.target = 12.0;
         let mut rng = ChaCha8Rng::seed_from_u64(1);
@@ -155,5 +184,42 @@ mod tests {
         // Alone above the target, the longest is the seed route.
         w.target = 17.0;
         assert_eq!(w.pick_long_route(&mut rng), 1);
+    }
+
+    #[test]
+    fn a_ruin_in_the_longest_route_frees_room_at_the_seeds_candidate_depots() {
+        // Agent 0 serves two corner tasks, agents 1 and 2 two tasks each next to their depots,
+        // far from the corner; each task's one neighbour is the other task of its pair, so a
+        // ruin of neighbours alone never takes from the corner and another route at once.
+        let k = 3;
+        let mut pts = vec![[0.0, 0.0], [90.0, 0.0], [0.0, 90.0]];
+        pts.extend([[100.0, 100.0], [101.0, 100.0], [90.0, 1.0], [91.0, 1.0]]);
+        pts.extend([[1.0, 90.0], [1.0, 91.0]]);
+        let tours = vec![vec![3, 4], vec![5, 6], vec![7, 8]];
+        let m = Euclid::new(pts.clone());
+        let cands = Candidates::planar(&pts, k, 3, 1);
+        let costs = tours
+            .iter()
+            .enumerate()
+            .map(|(g, t)| tour_cost(&m, g, t))
+            .collect();
+        let plan = Plan::new(tours, costs, pts.len());
+        let touched = |depot_ruin: bool| {
+            let mut joined = 0;
+            for seed in 0..64 {
+                let mut w = Worker::new(&m, &cands, k, &plan, seed, depot_ruin);
+                let mut rng = ChaCha8Rng::seed_from_u64(seed);
+                w.ruin(&mut rng);
+                let routes: Vec<usize> = w.saved.iter().map(|s| s.0).collect();
+                if routes.contains(&0) && routes.len() > 1 {
+                    joined += 1;
+                }
+            }
+            joined
+        };
+        // Seeded in route 0 half the time, a ruin with candidate depots takes their strings
+        // too in half of those; one without them never joins the corner to another route.
+        assert_eq!(touched(false), 0);
+        assert!(touched(true) >= 10, "{}", touched(true));
     }
 }
