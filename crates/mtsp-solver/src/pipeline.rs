@@ -303,10 +303,10 @@ fn descend(
         // partition may polish less well than the start would have.
         let costs = optimize_all(m, cands, &mut plan.tours, nodes, Depth::Deep);
         plan = Plan::new(plan.tours, costs, nodes);
-        let (better, reason, epochs) = improve::improve(m, cands, k, plan, passes, &budget, watch);
+        let (better, reason, total) = improve::improve(m, cands, k, plan, passes, &budget, watch);
         plan = better;
         stopped = reason;
-        passes = passes.saturating_add(epochs);
+        passes = total;
     }
     (plan, passes, stopped)
 }

@@ -276,12 +276,7 @@ fn empty_routes(plan: &Plan) -> std::collections::BTreeSet<u32> {
 
 /// Runs the improvement phase on `plan`, after `passes` migration passes, and returns the best
 /// plan found, why the phase stopped (`None` when it could not run: fewer than two tasks) and
-/// the epochs it completed.
-///
-/// Progress counts passes on from `passes`, one per epoch. Moves are counted along the best
-/// plan's line of descent: between two syncs the best comes from one worker's chain of new
-/// bests (`gains`), which is committed to the count at each sync; the rest of the annealing
-/// walk never reaches the returned plan.
+/// the passes so far, the phase's epochs added to `passes`.
 pub fn improve<M: Metric>(
     m: &M,
     cands: &Candidates,
@@ -291,130 +286,315 @@ pub fn improve<M: Metric>(
     budget: &Budget,
     watch: &mut RunControl,
 ) -> (Plan, Option<StopReason>, u32) {
-    let nodes = plan.route_of.len();
-    if nodes - agents < 2 {
-        return (plan, None, 0);
+    if plan.route_of.len() - agents < 2 {
+        return (plan, None, passes);
     }
-    let shared = budget.shared_depot;
-    let mut opt = TourOpt::new(nodes);
-    let start = Instant::now();
-    let span = budget.deadline.map(|d| d.saturating_duration_since(start));
-    let t0 = TEMPERATURE_START * plan.loads.max();
-    let t1 = TEMPERATURE_END * plan.loads.max();
-    let threads = budget.threads.max(1);
-    let mut workers: Vec<Worker<M>> = (0..threads)
-        .map(|i| {
-            let seed = budget.seed ^ (0x9E37_79B9_7F4A_7C15u64.wrapping_mul(i as u64 + 1));
-            Worker::new(m, cands, agents, &plan, seed)
-        })
-        .collect();
-    let mut best = (plan.tours.clone(), plan.loads.costs().to_vec());
-    let mut best_objective = plan.loads.objective();
-    // Each route as the last polish left it (the pipeline polishes the plan it hands over): at
-    // scale a sync polishes only the routes of the best that differ, so its cost follows the
-    // routes the search changed rather than n.
-    let mut polished = plan.tours.clone();
-    let mut committed = watch.moves;
-    // The worker whose chain of new bests leads to `best` since the last sync, if any.
-    let mut best_from: Option<usize> = None;
-    let mut epoch = 0u32;
-    let mut last_better = 0u32;
-    let mut last_polished = 0u32;
-    let reason = loop {
-        let done_iterations = workers[0].iterations;
-        let per_worker_cap = budget.iterations.map(|i| i.div_ceil(threads as u64));
-        let epoch_len =
-            per_worker_cap.map_or(EPOCH, |cap| EPOCH.min(cap.saturating_sub(done_iterations)));
-        if epoch_len == 0 {
-            break Some(StopReason::Iterations);
+    let mut phase = Anneal::new(m, cands, agents, plan, passes, budget, watch.moves);
+    let reason = phase.run(watch, None);
+    let (plan, passes) = phase.finish();
+    (plan, reason, passes)
+}
+
+/// Where a run of the phase stands in its temperature schedule: from `from` (the fraction
+/// reached before this stretch) to 1, by the time since `start` over `span` or by the
+/// iterations since `base` over `cap`, whichever is further.
+struct Clock {
+    start: Instant,
+    span: Option<Duration>,
+    from: f64,
+    base: u64,
+    cap: Option<u64>,
+}
+
+impl Clock {
+    fn fraction(&self, iterations: u64) -> f64 {
+        let done = schedule(self.start, self.span, iterations - self.base, self.cap);
+        self.from + (1.0 - self.from) * done
+    }
+}
+
+/// The improvement phase as state that can stop part of the way through its schedule and go
+/// on later (`run` with a pause, then `resume`): two starts can each run the first stretch of
+/// one anneal, and the better one continue its own, at the temperature it reached, rather than
+/// start a new anneal from `TEMPERATURE_START`.
+///
+/// Progress counts passes on from `passes`, one per epoch. Moves are counted along the best
+/// plan's line of descent: between two syncs the best comes from one worker's chain of new
+/// bests (`gains`), which is committed to the count at each sync; the rest of the annealing
+/// walk never reaches the returned plan.
+pub struct Anneal<'a, M: Metric> {
+    m: &'a M,
+    cands: &'a Candidates,
+    agents: usize,
+    nodes: usize,
+    stop: &'a StopSignal,
+    deadline: Option<Instant>,
+    lower_bound: Option<f64>,
+    shared: bool,
+    opt: TourOpt,
+    t0: f64,
+    t1: f64,
+    clock: Clock,
+    workers: Vec<Worker<'a, M>>,
+    best: (Vec<Vec<u32>>, Vec<f64>),
+    best_objective: Objective,
+    /// Each route as the last polish left it (the pipeline polishes the plan it hands over):
+    /// at scale a sync polishes only the routes of the best that differ, so its cost follows
+    /// the routes the search changed rather than n.
+    polished: Vec<Vec<u32>>,
+    committed: u64,
+    /// The worker whose chain of new bests leads to `best` since the last sync, if any.
+    best_from: Option<usize>,
+    passes: u32,
+    epoch: u32,
+    last_better: u32,
+    last_polished: u32,
+    /// The fraction of the schedule reached when `run` last paused.
+    reached: f64,
+}
+
+impl<'a, M: Metric> Anneal<'a, M> {
+    /// The phase on `plan` (at least two tasks), after `passes` passes and `moves` accepted
+    /// moves, its schedule spanning `budget`.
+    pub fn new(
+        m: &'a M,
+        cands: &'a Candidates,
+        agents: usize,
+        plan: Plan,
+        passes: u32,
+        budget: &Budget<'a>,
+        moves: u64,
+    ) -> Anneal<'a, M> {
+        let nodes = plan.route_of.len();
+        debug_assert!(nodes - agents >= 2);
+        let start = Instant::now();
+        let threads = budget.threads.max(1);
+        let workers = (0..threads)
+            .map(|i| {
+                let seed = budget.seed ^ (0x9E37_79B9_7F4A_7C15u64.wrapping_mul(i as u64 + 1));
+                Worker::new(m, cands, agents, &plan, seed)
+            })
+            .collect();
+        Anneal {
+            m,
+            cands,
+            agents,
+            nodes,
+            stop: budget.stop,
+            deadline: budget.deadline,
+            lower_bound: budget.lower_bound,
+            shared: budget.shared_depot,
+            opt: TourOpt::new(nodes),
+            t0: TEMPERATURE_START * plan.loads.max(),
+            t1: TEMPERATURE_END * plan.loads.max(),
+            clock: Clock {
+                start,
+                span: budget.deadline.map(|d| d.saturating_duration_since(start)),
+                from: 0.0,
+                base: 0,
+                cap: budget.iterations.map(|i| i.div_ceil(threads as u64)),
+            },
+            workers,
+            best: (plan.tours.clone(), plan.loads.costs().to_vec()),
+            best_objective: plan.loads.objective(),
+            polished: plan.tours,
+            committed: moves,
+            best_from: None,
+            passes,
+            epoch: 0,
+            last_better: 0,
+            last_polished: 0,
+            reached: 0.0,
         }
-        let stop = budget.stop;
-        let deadline = budget.deadline;
-        workers.par_iter_mut().for_each(|w| {
+    }
+
+    /// The time the schedule spans, with a deadline.
+    pub fn span(&self) -> Option<Duration> {
+        self.clock.span
+    }
+
+    /// The best plan so far: its tours and their costs.
+    pub fn best(&self) -> (&[Vec<u32>], &[f64]) {
+        (&self.best.0, &self.best.1)
+    }
+
+    /// The iterations each worker has run (the first worker's; they run the same count).
+    pub fn iterations(&self) -> u64 {
+        self.workers[0].iterations
+    }
+
+    /// Progress reported so far: the passes before the phase and its epochs.
+    pub fn pass(&self) -> u32 {
+        self.passes.saturating_add(self.epoch)
+    }
+
+    /// Runs epochs until the phase ends, and returns why; with `pause`, returns `None` instead
+    /// once the schedule reaches that fraction, by time (the first epoch past it is cut short)
+    /// or by iterations (rounded up to whole epochs, so the pause falls where a run without
+    /// one passes through the same state).
+    pub fn run(&mut self, watch: &mut RunControl, pause: Option<f64>) -> Option<StopReason> {
+        let clock = &self.clock;
+        let pause_at = pause.and_then(|f| {
+            clock.cap.map(|c| {
+                let at = clock.base + (f * c as f64).ceil() as u64;
+                at.div_ceil(EPOCH) * EPOCH
+            })
+        });
+        let pause_by = pause.and_then(|f| clock.span.map(|s| clock.start + s.mul_f64(f)));
+        let deadline = match (self.deadline, pause_by) {
+            (Some(d), Some(p)) => Some(d.min(p)),
+            (d, p) => d.or(p),
+        };
+        loop {
+            let done = self.workers[0].iterations;
+            let left = self
+                .clock
+                .cap
+                .map(|c| (self.clock.base + c).saturating_sub(done));
+            let mut epoch_len = left.map_or(EPOCH, |l| EPOCH.min(l));
+            if epoch_len == 0 {
+                return Some(StopReason::Iterations);
+            }
+            if let Some(at) = pause_at {
+                epoch_len = epoch_len.min(at.saturating_sub(done));
+            }
+            if epoch_len == 0 || pause_by.is_some_and(|p| Instant::now() >= p) {
+                self.reached = self.clock.fraction(done);
+                return None;
+            }
+            if let Some(reason) = self.epoch(watch, epoch_len, deadline) {
+                return Some(reason);
+            }
+        }
+    }
+
+    /// Continues the schedule, after a pause, from the fraction it reached to its end at
+    /// `deadline` or after `iterations` more per worker; `elsewhere` counts the passes run
+    /// meanwhile, so that progress keeps counting on.
+    pub fn resume(&mut self, deadline: Option<Instant>, iterations: Option<u64>, elsewhere: u32) {
+        let start = Instant::now();
+        self.deadline = deadline;
+        self.clock = Clock {
+            start,
+            span: deadline.map(|d| d.saturating_duration_since(start)),
+            from: self.reached,
+            base: self.workers[0].iterations,
+            cap: iterations,
+        };
+        self.passes = self.passes.saturating_add(elsewhere);
+    }
+
+    /// The best plan and the passes so far.
+    pub fn finish(self) -> (Plan, u32) {
+        let pass = self.pass();
+        (Plan::new(self.best.0, self.best.1, self.nodes), pass)
+    }
+
+    /// One epoch of `epoch_len` iterations per worker (fewer if `deadline` comes first), then
+    /// the best gathered, reported, and at the sync epochs polished, re-cut and handed to every
+    /// worker; returns why the phase ends, if it does.
+    fn epoch(
+        &mut self,
+        watch: &mut RunControl,
+        epoch_len: u64,
+        deadline: Option<Instant>,
+    ) -> Option<StopReason> {
+        let (stop, clock, t0, t1) = (self.stop, &self.clock, self.t0, self.t1);
+        self.workers.par_iter_mut().for_each(|w| {
             for _ in 0..epoch_len {
                 if stop.is_stopped() || deadline.is_some_and(|d| Instant::now() >= d) {
                     break;
                 }
-                let fraction = schedule(start, span, w.iterations, per_worker_cap);
+                let fraction = clock.fraction(w.iterations);
                 let temperature = t0 * (t1 / t0).powf(fraction);
                 w.iterate(temperature);
             }
         });
-        epoch += 1;
-        for (i, w) in workers.iter().enumerate() {
-            if w.best_objective.better_than(&best_objective) {
-                best = w.best.clone();
-                best_objective = w.best_objective;
-                last_better = epoch;
-                best_from = Some(i);
+        self.epoch += 1;
+        let epoch = self.epoch;
+        for (i, w) in self.workers.iter().enumerate() {
+            if w.best_objective.better_than(&self.best_objective) {
+                self.best = w.best.clone();
+                self.best_objective = w.best_objective;
+                self.last_better = epoch;
+                self.best_from = Some(i);
             }
         }
-        let best_loads = RouteCosts::new(best.1.clone());
-        watch.moves = committed + best_from.map_or(0, |i| workers[i].gains);
-        let pass = passes.saturating_add(epoch);
+        let best_loads = RouteCosts::new(self.best.1.clone());
+        watch.moves = self.committed + self.best_from.map_or(0, |i| self.workers[i].gains);
+        let pass = self.pass();
         // A new best is a point of the curve; otherwise report at the usual pace only, since
         // epochs of a small problem take microseconds.
-        let stop = if last_better == epoch {
-            watch.milestone_plan(Phase::Improve, pass, &best_loads, &best.0)
+        let stop = if self.last_better == epoch {
+            watch.milestone_plan(Phase::Improve, pass, &best_loads, &self.best.0)
         } else {
             watch.tick(Phase::Improve, pass, &best_loads)
         };
         if let Some(reason) = stop {
-            break Some(reason);
+            return Some(reason);
         }
-        let at_bound = budget
+        let at_bound = self
             .lower_bound
-            .is_some_and(|lb| best_objective.max <= lb * (1.0 + 1e-9));
-        if at_bound && epoch - last_better >= STALL_EPOCHS_AT_BOUND {
-            break Some(StopReason::LowerBound);
+            .is_some_and(|lb| self.best_objective.max <= lb * (1.0 + 1e-9));
+        if at_bound && epoch - self.last_better >= STALL_EPOCHS_AT_BOUND {
+            return Some(StopReason::LowerBound);
         }
-        if epoch - last_better >= STALL_EPOCHS.max(epoch / 2) {
-            break Some(StopReason::Stalled);
+        if epoch - self.last_better >= STALL_EPOCHS.max(epoch / 2) {
+            return Some(StopReason::Stalled);
         }
         if epoch % SYNC_EVERY == 0 {
-            committed = watch.moves;
-            best_from = None;
-            if last_better > last_polished {
-                last_polished = epoch;
-                // Small problems re-polish every route: cheap there, and a route polished again
-                // can still shorten (lin318 with 5 agents lost 0.9% without it).
-                let small = nodes - agents <= FAR_SCAN_TASKS;
-                let changed: Vec<usize> = (0..agents)
-                    .filter(|&r| small || best.0[r] != polished[r])
-                    .collect();
-                let mut tours: Vec<Vec<u32>> = changed.iter().map(|&r| best.0[r].clone()).collect();
-                let costs = optimize_routes(m, cands, &mut tours, &changed, nodes, Depth::Deep);
-                let mut all = best.1.clone();
-                for (&r, &c) in changed.iter().zip(&costs) {
-                    all[r] = c;
-                }
-                let objective = RouteCosts::new(all.clone()).objective();
-                if objective.better_than(&best_objective) {
-                    for (&r, tour) in changed.iter().zip(tours) {
-                        best.0[r] = tour;
-                    }
-                    best.1 = all;
-                    best_objective = objective;
-                    last_better = epoch;
-                }
-                for &r in &changed {
-                    polished[r].clone_from(&best.0[r]);
-                }
+            self.committed = watch.moves;
+            self.best_from = None;
+            self.sync();
+        }
+        None
+    }
+
+    /// Polishes the best's changed routes (every route on small problems), re-cuts its chained
+    /// routes with one shared depot, and restarts every worker from it.
+    fn sync(&mut self) {
+        let (m, cands, agents, nodes) = (self.m, self.cands, self.agents, self.nodes);
+        let epoch = self.epoch;
+        if self.last_better > self.last_polished {
+            self.last_polished = epoch;
+            // Small problems re-polish every route: cheap there, and a route polished again
+            // can still shorten (lin318 with 5 agents lost 0.9% without it).
+            let small = nodes - agents <= FAR_SCAN_TASKS;
+            let changed: Vec<usize> = (0..agents)
+                .filter(|&r| small || self.best.0[r] != self.polished[r])
+                .collect();
+            let mut tours: Vec<Vec<u32>> =
+                changed.iter().map(|&r| self.best.0[r].clone()).collect();
+            let costs = optimize_routes(m, cands, &mut tours, &changed, nodes, Depth::Deep);
+            let mut all = self.best.1.clone();
+            for (&r, &c) in changed.iter().zip(&costs) {
+                all[r] = c;
             }
-            if shared {
-                if let Some(better) = giant::resplit(m, cands, &mut opt, &best.0, best_objective) {
-                    best_objective = RouteCosts::new(better.1.clone()).objective();
-                    best = better;
-                    last_better = epoch;
+            let objective = RouteCosts::new(all.clone()).objective();
+            if objective.better_than(&self.best_objective) {
+                for (&r, tour) in changed.iter().zip(tours) {
+                    self.best.0[r] = tour;
                 }
+                self.best.1 = all;
+                self.best_objective = objective;
+                self.last_better = epoch;
             }
-            for w in workers.iter_mut() {
-                w.reset(&best.0, &best.1);
+            for &r in &changed {
+                self.polished[r].clone_from(&self.best.0[r]);
             }
         }
-    };
-    watch.moves = committed + best_from.map_or(0, |i| workers[i].gains);
-    (Plan::new(best.0, best.1, nodes), reason, epoch)
+        if self.shared {
+            let better = giant::resplit(m, cands, &mut self.opt, &self.best.0, self.best_objective);
+            if let Some(better) = better {
+                self.best_objective = RouteCosts::new(better.1.clone()).objective();
+                self.best = better;
+                self.last_better = epoch;
+            }
+        }
+        for w in self.workers.iter_mut() {
+            w.reset(&self.best.0, &self.best.1);
+        }
+    }
 }
 
 /// How far through the phase a worker is, from 0 to 1, by time or by iterations.
