@@ -36,9 +36,9 @@ const TASK_NEIGHBOURS: usize = 10;
 /// balanced by the passes, and halving the budget cost 1–3% at 100 × 500 and 1000 × 5000.
 const TWO_STARTS_MIN_TASKS_PER_AGENT: usize = 20;
 
-/// The most tasks for which `fast` runs a second start on separate depots. Beyond it the passes
-/// alone take seconds (40 s at 100,000 tasks), and a second run would take the time the
-/// improvement of the first needs.
+/// The most tasks for which `fast` runs a second start (on separate depots, or the petals'
+/// race with one shared depot). Beyond it the passes alone take seconds (40 s at 100,000
+/// tasks), and a second run would take the time the improvement of the first needs.
 const TWO_STARTS_MAX_TASKS: usize = 10_000;
 
 /// The share of a time limit the `fast` passes may use before the improvement phase takes
@@ -148,6 +148,13 @@ pub(crate) fn run(
                 && warm_start.is_none()
                 && !shared
                 && (TWO_STARTS_MIN_TASKS_PER_AGENT * k..=TWO_STARTS_MAX_TASKS).contains(&n);
+            // With one shared depot in the plane the petals race the plain start (`race`).
+            let raced = budgeted
+                && warm_start.is_none()
+                && shared
+                && planar
+                && k >= 2
+                && (2..=TWO_STARTS_MAX_TASKS).contains(&n);
             let (tours, costs) = if let Some((tours, costs)) = warm_start {
                 (tours, costs)
             } else if shared {
@@ -205,8 +212,15 @@ pub(crate) fn run(
                 now + d.saturating_duration_since(now) / 2
             });
             let first_budget = budget(halfway.or(deadline), first);
-            let (mut plan, mut passes, mut stopped) =
-                descend(m, &cands, k, plan, &mut rng, &mut watch, first_budget);
+            let (mut plan, mut passes, mut stopped) = match first_budget {
+                Some(b) if raced => {
+                    let max_passes = options.max_passes;
+                    race(
+                        m, &cands, &points, k, plan, &mut rng, &mut watch, max_passes, b,
+                    )
+                }
+                b => descend(m, &cands, k, plan, &mut rng, &mut watch, b),
+            };
             let at_bound = lower_bound.is_some_and(|lb| plan.loads.max() <= lb * (1.0 + 1e-9));
             let cut_short = matches!(
                 stopped,
@@ -282,33 +296,165 @@ fn descend(
     m: &impl Metric,
     cands: &Candidates,
     k: usize,
-    mut plan: Plan,
+    plan: Plan,
     rng: &mut ChaCha8Rng,
     watch: &mut RunControl,
     budget: Option<improve::Budget>,
 ) -> (Plan, u32, Option<StopReason>) {
-    let nodes = plan.route_of.len();
-    let mut fast = Fast::new(m, cands, k, nodes);
-    // With a time limit the passes get a share of it: on large problems they would spend all
-    // of it lowering the makespan a route at a time.
-    let until = budget.as_ref().and_then(|b| b.deadline).map(|d| {
-        let now = Instant::now();
-        now + d.saturating_duration_since(now).mul_f64(PASSES_SHARE)
-    });
-    let (mut passes, mut stopped) = fast.run(&mut plan, rng, watch, until);
-    if let (None, Some(budget)) = (stopped, budget) {
-        // The improvement starts from the polished plan: the polish only shortens routes and
-        // the improvement only keeps better plans, so the result, polished again, is never
-        // worse than the plain run's. Polishing only at the end is not monotone: another
-        // partition may polish less well than the start would have.
-        let costs = optimize_all(m, cands, &mut plan.tours, nodes, Depth::Deep);
-        plan = Plan::new(plan.tours, costs, nodes);
-        let (better, reason, total) = improve::improve(m, cands, k, plan, passes, &budget, watch);
-        plan = better;
-        stopped = reason;
-        passes = total;
+    let until = budget
+        .as_ref()
+        .and_then(|b| b.deadline)
+        .map(|d| passes_until(Instant::now(), d));
+    let (plan, passes, stopped) = run_passes(m, cands, k, plan, rng, watch, until);
+    match (stopped, budget) {
+        (None, Some(budget)) => {
+            let plan = polished(m, cands, plan);
+            let (plan, reason, passes) =
+                improve::improve(m, cands, k, plan, passes, &budget, watch);
+            (plan, passes, reason)
+        }
+        _ => (plan, passes, stopped),
     }
+}
+
+/// With a time limit the passes get a share of it (from `now` to `deadline`): on large
+/// problems they would spend all of it lowering the makespan a route at a time.
+fn passes_until(now: Instant, deadline: Instant) -> Instant {
+    now + deadline
+        .saturating_duration_since(now)
+        .mul_f64(PASSES_SHARE)
+}
+
+/// The passes of `fast` from `plan`, until `until` if given.
+fn run_passes(
+    m: &impl Metric,
+    cands: &Candidates,
+    k: usize,
+    mut plan: Plan,
+    rng: &mut ChaCha8Rng,
+    watch: &mut RunControl,
+    until: Option<Instant>,
+) -> (Plan, u32, Option<StopReason>) {
+    let mut fast = Fast::new(m, cands, k, plan.route_of.len());
+    let (passes, stopped) = fast.run(&mut plan, rng, watch, until);
     (plan, passes, stopped)
+}
+
+/// `plan` polished for the improvement phase. The improvement starts from the polished plan:
+/// the polish only shortens routes and the improvement only keeps better plans, so the result,
+/// polished again, is never worse than the plain run's. Polishing only at the end is not
+/// monotone: another partition may polish less well than the start would have.
+fn polished(m: &impl Metric, cands: &Candidates, mut plan: Plan) -> Plan {
+    let nodes = plan.route_of.len();
+    let costs = optimize_all(m, cands, &mut plan.tours, nodes, Depth::Deep);
+    Plan::new(plan.tours, costs, nodes)
+}
+
+/// The share of the improvement phase's schedule each leg of the race runs before the better
+/// one goes on (`race`). Small, since the legs' time is taken from the winner's anneal: a
+/// quarter each lost more at a time limit than the better basin gained (BENCHMARKS.md, "Set II:
+/// the plain start and the petals raced").
+const LEG_SHARE: f64 = 0.1;
+
+/// With one shared depot in the plane and a budget: the plain start (`plan`, exactly the run
+/// without the race) and the petals with every trip re-toured (`giant::petals`) each descend,
+/// through the first `LEG_SHARE` of one anneal, and the better goes on with its own anneal from
+/// there, at the temperature it reached, for the rest of the budget. The petals end lower on
+/// the rows with many routes (their shape is the one the improvement phase cannot reach from
+/// the giant cut), and the plain start on the clustered rows with few routes, where sectors cut
+/// clusters apart; which one wins shows early. The plain leg is the plain run's prefix (same
+/// passes, rng and polish, the same schedule), and the result only keeps better plans, so it
+/// is never worse than the plain run's start.
+#[allow(clippy::too_many_arguments)]
+fn race(
+    m: &impl Metric,
+    cands: &Candidates,
+    points: &[[f64; 2]],
+    k: usize,
+    plan: Plan,
+    rng: &mut ChaCha8Rng,
+    watch: &mut RunControl,
+    max_passes: Option<u32>,
+    budget: improve::Budget,
+) -> (Plan, u32, Option<StopReason>) {
+    let nodes = plan.route_of.len();
+    let begun = Instant::now();
+    let until = budget.deadline.map(|d| passes_until(begun, d));
+    let (plan, passes, stopped) = run_passes(m, cands, k, plan, rng, watch, until);
+    if stopped.is_some() {
+        return (plan, passes, stopped);
+    }
+    let mut plain = improve::Anneal::new(
+        m,
+        cands,
+        k,
+        polished(m, cands, plan),
+        passes,
+        &budget,
+        watch.moves,
+    );
+    if let Some(reason) = plain.run(watch, Some(LEG_SHARE)) {
+        let (plan, passes) = plain.finish();
+        return (plan, passes, Some(reason));
+    }
+    // The second leg runs unseen (its reports would show the makespan rising again); only its
+    // plan, if it wins, is reported.
+    let stop = budget.stop;
+    let mut silent = Silent;
+    let left = budget
+        .deadline
+        .map(|d| d.saturating_duration_since(Instant::now()));
+    let mut quiet = RunControl::new(left, max_passes, &mut silent, stop);
+    quiet.set_lower_bound(budget.lower_bound);
+    let (tours, costs) = giant::petals(m, cands, &mut TourOpt::new(nodes), points, k, nodes);
+    let start = Plan::new(tours, costs, nodes);
+    // The same allowance for the passes as the plain leg had.
+    let until = until.map(|u| Instant::now() + u.saturating_duration_since(begun));
+    let (start, more, stopped) = run_passes(m, cands, k, start, rng, &mut quiet, until);
+    // The loser's passes and iterations, which the winner's count and budget go on after.
+    let (mut winner, elsewhere, spent) = if stopped.is_some() {
+        (plain, more, 0)
+    } else {
+        // The same schedule as the plain leg's: its span from now, so this leg's stretch of
+        // it is as long, and its temperature curve the same.
+        let leg = improve::Budget {
+            deadline: plain.span().map(|s| Instant::now() + s),
+            ..budget
+        };
+        let start = polished(m, cands, start);
+        let mut petals = improve::Anneal::new(m, cands, k, start, more, &leg, quiet.moves);
+        let ended = petals.run(&mut quiet, Some(LEG_SHARE));
+        let (theirs, ours) = (petals.best().1, plain.best().1);
+        if !giant::objective(theirs).better_than(&giant::objective(ours)) {
+            let (pass, spent) = (petals.pass(), petals.iterations());
+            (plain, pass, spent)
+        } else {
+            let (tours, costs) = petals.best();
+            let pass = plain.pass().saturating_add(petals.pass());
+            watch.milestone_plan(
+                Phase::Improve,
+                pass,
+                &RouteCosts::new(costs.to_vec()),
+                tours,
+            );
+            watch.moves = quiet.moves;
+            if let Some(reason) = ended {
+                let (plan, passes) = petals.finish();
+                return (plan, passes.saturating_add(plain.pass()), Some(reason));
+            }
+            let (pass, spent) = (plain.pass(), plain.iterations());
+            (petals, pass, spent)
+        }
+    };
+    let iterations = budget.iterations.map(|i| {
+        let cap = i.div_ceil(budget.threads.max(1) as u64);
+        cap.saturating_sub(winner.iterations())
+            .saturating_sub(spent)
+    });
+    winner.resume(budget.deadline, iterations, elsewhere);
+    let reason = winner.run(watch, None);
+    let (plan, passes) = winner.finish();
+    (plan, passes, reason)
 }
 
 /// Builds the solution with every cost recomputed from the final tours, in visiting order.

@@ -93,20 +93,71 @@ pub fn build(
     let first = cut(m, cands, opt, &order, agents);
     let mut best = settle(m, cands, opt, first);
     if let Some(points) = points {
-        let depot = points[0];
-        let angle = |t: u32| {
-            let p = points[t as usize];
-            (p[1] - depot[1]).atan2(p[0] - depot[0])
-        };
-        let mut order = tasks;
-        order.sort_by(|&a, &b| angle(a).total_cmp(&angle(b)).then(a.cmp(&b)));
-        let first = cut(m, cands, opt, &order, agents);
+        let first = cut(m, cands, opt, &by_angle(points, tasks), agents);
         let petals = settle(m, cands, opt, first);
         if objective(&petals.1).better_than(&objective(&best.1)) {
             best = petals;
         }
     }
     best
+}
+
+/// `tasks` by their angle around depot 0 (at `points[0]`).
+fn by_angle(points: &[[f64; 2]], mut tasks: Vec<u32>) -> Vec<u32> {
+    let depot = points[0];
+    let angle = |t: u32| {
+        let p = points[t as usize];
+        (p[1] - depot[1]).atan2(p[0] - depot[0])
+    };
+    tasks.sort_by(|&a, &b| angle(a).total_cmp(&angle(b)).then(a.cmp(&b)));
+    tasks
+}
+
+/// The petals with every trip re-toured (`retour`), settled: each agent a sector, out along
+/// one side and back along the other. The start the plain one races when an improvement phase
+/// follows (`pipeline::race`): the phase keeps a start's shape, and from the giant cut, whose
+/// pieces reach their far sections by bare legs from the depot, it does not reach this one
+/// (He & Hao Set II at 60,000 iterations, BENCHMARKS.md: rl5915 m=10 3.5% lower from here).
+pub fn petals(
+    m: &impl Metric,
+    cands: &Candidates,
+    opt: &mut TourOpt,
+    points: &[[f64; 2]],
+    agents: usize,
+    nodes: usize,
+) -> (Vec<Vec<u32>>, Vec<f64>) {
+    let tasks: Vec<u32> = (agents as u32..nodes as u32).collect();
+    let mut first = cut(m, cands, opt, &by_angle(points, tasks), agents);
+    retour(m, cands, opt, &mut first, nodes);
+    settle(m, cands, opt, first)
+}
+
+/// Replaces each trip's tour by a fresh greedy-edge tour of its tasks (2-opt, Or-opt, 3-opt)
+/// where that is shorter. A sector cut from the angle order visits its tasks back and forth
+/// across the sector, and local search from there keeps much of that zigzag: on He & Hao
+/// rl5915 with 10 agents the settled petals' makespan fell from 95,781 to 80,725 with this.
+fn retour(
+    m: &impl Metric,
+    cands: &Candidates,
+    opt: &mut TourOpt,
+    plan: &mut (Vec<Vec<u32>>, Vec<f64>),
+    nodes: usize,
+) {
+    let mut three = m.symmetric().then(|| ThreeOpt::new(nodes));
+    for (g, (trip, cost)) in plan.0.iter_mut().zip(plan.1.iter_mut()).enumerate() {
+        if trip.len() < 3 {
+            continue;
+        }
+        let mut fresh = greedy_tour(m, cands, g, trip);
+        let mut c = opt.optimize(m, cands, g, &mut fresh, Seeds::All);
+        if let Some(three) = three.as_mut() {
+            c = three.optimize(m, cands, g, &mut fresh);
+        }
+        if c < *cost {
+            *trip = fresh;
+            *cost = c;
+        }
+    }
 }
 
 /// One tour through every task of `tasks` (from depot 0): the greedy-edge tour, then 2-opt and
@@ -219,6 +270,44 @@ mod tests {
         assert!(max < 0.5 * cost, "{max} vs {cost}");
         for (g, t) in new.iter().enumerate() {
             assert!((tour_cost(&m, g, t) - costs[g]).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn retour_replaces_a_zigzag_trip_by_a_shorter_tour_of_the_same_tasks() {
+        // Two agents at the origin; each trip visits its sector's tasks alternately near and
+        // far, as a trip cut from the angle order does.
+        let mut points = vec![[0.0, 0.0]; 2];
+        let mut plan = (vec![Vec::new(), Vec::new()], vec![0.0, 0.0]);
+        for (g, side) in [1.0, -1.0].into_iter().enumerate() {
+            for i in 0..60 {
+                let r = if i % 2 == 0 {
+                    1.0 + i as f64
+                } else {
+                    61.0 - i as f64
+                };
+                plan.0[g].push(points.len() as u32);
+                points.push([side * r, 0.1 * (i % 3) as f64]);
+            }
+        }
+        let m = Euclid::new(points.clone());
+        let cands = Candidates::planar(&points, 2, 2, 8);
+        let mut opt = TourOpt::new(points.len());
+        plan.1 = (0..2).map(|g| tour_cost(&m, g, &plan.0[g])).collect();
+        let before = plan.clone();
+        retour(&m, &cands, &mut opt, &mut plan, points.len());
+        for g in 0..2 {
+            let (mut old, mut new) = (before.0[g].clone(), plan.0[g].clone());
+            old.sort_unstable();
+            new.sort_unstable();
+            assert_eq!(old, new);
+            assert!((tour_cost(&m, g, &plan.0[g]) - plan.1[g]).abs() < 1e-9);
+            assert!(
+                plan.1[g] < 0.5 * before.1[g],
+                "{} vs {}",
+                plan.1[g],
+                before.1[g]
+            );
         }
     }
 
