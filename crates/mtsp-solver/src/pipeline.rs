@@ -561,6 +561,33 @@ mod tests {
     }
 
     #[test]
+    fn the_race_is_deterministic_and_no_worse_than_the_plain_run() {
+        // One shared depot in the plane: the petals race the plain start.
+        let places: Vec<[f64; 2]> = (0..240)
+            .map(|i| [(i * 37 % 101) as f64, (i * 61 % 103) as f64])
+            .collect();
+        let problem = Problem::at_points(&[[50.0, 50.0]; 6], &places, Distance::Euclidean).unwrap();
+        let plain = crate::solve(
+            &problem,
+            &Options::default(),
+            &mut Silent,
+            &StopSignal::new(),
+        );
+        let options = Options {
+            iterations: Some(4000),
+            threads: Some(2),
+            ..Options::default()
+        };
+        let a = crate::solve(&problem, &options, &mut Silent, &StopSignal::new());
+        let b = crate::solve(&problem, &options, &mut Silent, &StopSignal::new());
+        assert!(crate::check(&problem, &a).is_empty());
+        let tours = |s: &Solution| s.routes.iter().map(|r| r.tasks.clone()).collect::<Vec<_>>();
+        assert_eq!(tours(&a), tours(&b));
+        assert_eq!(a.max_cost, b.max_cost);
+        assert!(a.max_cost <= plain.max_cost * (1.0 + 1e-9));
+    }
+
+    #[test]
     fn two_starts_are_deterministic_with_an_iteration_budget() {
         let problem = lopsided();
         let options = Options {

@@ -629,6 +629,53 @@ mod tests {
     }
 
     #[test]
+    fn a_resumed_schedule_goes_on_from_the_fraction_it_reached() {
+        // Paused halfway, then 100 more iterations per worker: no reheating (the fraction
+        // starts at one half, not 0) and it still ends at 1.
+        let clock = Clock {
+            start: Instant::now(),
+            span: None,
+            from: 0.5,
+            base: 300,
+            cap: Some(100),
+        };
+        assert_eq!(clock.fraction(300), 0.5);
+        assert_eq!(clock.fraction(350), 0.75);
+        assert_eq!(clock.fraction(400), 1.0);
+    }
+
+    #[test]
+    fn a_phase_paused_by_iterations_stops_at_a_whole_epoch_and_resumes_to_its_budget() {
+        let (k, n) = (4, 120);
+        let pts = points(k + n, 5);
+        let m = Euclid::new(pts.clone());
+        let cands = Candidates::planar(&pts, k, 3, 10);
+        let mut tours = nearest_depot_partition(&m, Some(&pts), k, n, &cands);
+        let costs = optimize_all(&m, &cands, &mut tours, k + n, Depth::Deep);
+        let plan = Plan::new(tours, costs, k + n);
+        let stop = StopSignal::new();
+        let mut silent = Silent;
+        let mut watch = RunControl::new(None, None, &mut silent, &stop);
+        let budget = Budget {
+            stop: &stop,
+            deadline: None,
+            iterations: Some(10_000),
+            threads: 2,
+            seed: 1,
+            lower_bound: None,
+            shared_depot: false,
+        };
+        let mut phase = Anneal::new(&m, &cands, k, plan, 0, &budget, 0);
+        assert_eq!(phase.run(&mut watch, Some(0.1)), None);
+        // A tenth of 5,000 per worker, rounded up to whole epochs.
+        assert_eq!(phase.iterations(), 512);
+        assert!((phase.reached - 0.1024).abs() < 1e-12);
+        phase.resume(None, Some(1000), 0);
+        assert_eq!(phase.run(&mut watch, None), Some(StopReason::Iterations));
+        assert_eq!(phase.iterations(), 1512);
+    }
+
+    #[test]
     fn the_best_plan_kept_route_by_route_is_a_whole_plan_with_exact_costs() {
         // Two workers and enough iterations for many new bests, syncs and polishes: a route
         // changed but not copied into the best would leave a task twice or a cost stale.
