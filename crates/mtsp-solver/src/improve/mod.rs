@@ -626,12 +626,31 @@ mod tests {
     use crate::tour::all::optimize_all;
     use crate::tour::tour_cost;
 
-    /// Seeded points on [0, 100]², depots first.
-    fn points(count: usize, seed: u64) -> Vec<[f64; 2]> {
+    /// `k` depots and `n` tasks at seeded points on [0, 100]², and the nearest-depot
+    /// partition of them polished: the plan the phase starts from.
+    fn partitioned(k: usize, n: usize, seed: u64) -> (Euclid, Candidates, Plan) {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        (0..count)
+        let pts: Vec<[f64; 2]> = (0..k + n)
             .map(|_| [rng.random_range(0.0..100.0), rng.random_range(0.0..100.0)])
-            .collect()
+            .collect();
+        let m = Euclid::new(pts.clone());
+        let cands = Candidates::planar(&pts, k, 3, 10);
+        let mut tours = nearest_depot_partition(&m, Some(&pts), k, n, &cands);
+        let costs = optimize_all(&m, &cands, &mut tours, k + n, Depth::Deep);
+        (m, cands, Plan::new(tours, costs, k + n))
+    }
+
+    /// A budget of `iterations` on two threads, separate depots, no bound.
+    fn iterations(stop: &StopSignal, iterations: u64, seed: u64) -> Budget<'_> {
+        Budget {
+            stop,
+            deadline: None,
+            iterations: Some(iterations),
+            threads: 2,
+            seed,
+            lower_bound: None,
+            shared_depot: false,
+        }
     }
 
     #[test]
@@ -652,25 +671,12 @@ mod tests {
 
     #[test]
     fn a_phase_paused_by_iterations_stops_at_a_whole_epoch_and_resumes_to_its_budget() {
-        let (k, n) = (4, 120);
-        let pts = points(k + n, 5);
-        let m = Euclid::new(pts.clone());
-        let cands = Candidates::planar(&pts, k, 3, 10);
-        let mut tours = nearest_depot_partition(&m, Some(&pts), k, n, &cands);
-        let costs = optimize_all(&m, &cands, &mut tours, k + n, Depth::Deep);
-        let plan = Plan::new(tours, costs, k + n);
+        let k = 4;
+        let (m, cands, plan) = partitioned(k, 120, 5);
         let stop = StopSignal::new();
         let mut silent = Silent;
         let mut watch = RunControl::new(None, None, &mut silent, &stop);
-        let budget = Budget {
-            stop: &stop,
-            deadline: None,
-            iterations: Some(10_000),
-            threads: 2,
-            seed: 1,
-            lower_bound: None,
-            shared_depot: false,
-        };
+        let budget = iterations(&stop, 10_000, 1);
         let mut phase = Anneal::new(&m, &cands, k, plan, 0, &budget, 0);
         assert_eq!(phase.run(&mut watch, Some(0.1)), None);
         // A tenth of 5,000 per worker, rounded up to whole epochs.
@@ -687,25 +693,12 @@ mod tests {
         // changed but not copied into the best would leave a task twice or a cost stale.
         for seed in 0..3 {
             let (k, n) = (8, 300);
-            let pts = points(k + n, seed);
-            let m = Euclid::new(pts.clone());
-            let cands = Candidates::planar(&pts, k, 3, 10);
-            let mut tours = nearest_depot_partition(&m, Some(&pts), k, n, &cands);
-            let costs = optimize_all(&m, &cands, &mut tours, k + n, Depth::Deep);
-            let plan = Plan::new(tours, costs, k + n);
+            let (m, cands, plan) = partitioned(k, n, seed);
             let start = plan.loads.objective();
             let stop = StopSignal::new();
             let mut silent = Silent;
             let mut watch = RunControl::new(None, None, &mut silent, &stop);
-            let budget = Budget {
-                stop: &stop,
-                deadline: None,
-                iterations: Some(6000),
-                threads: 2,
-                seed,
-                lower_bound: None,
-                shared_depot: false,
-            };
+            let budget = iterations(&stop, 6000, seed);
             let (best, _, _) = improve(&m, &cands, k, plan, 0, &budget, &mut watch);
             let mut seen: Vec<u32> = best.tours.concat();
             seen.sort_unstable();
