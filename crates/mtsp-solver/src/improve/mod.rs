@@ -355,6 +355,10 @@ pub struct Anneal<'a, M: Metric> {
     epoch: u32,
     last_better: u32,
     last_polished: u32,
+    /// The epoch at which re-cutting the best found nothing, while no better plan has come
+    /// since: the cut is a function of the best alone, so it is not tried again until one
+    /// does (it took a fifth of the phase's time on rl5915 with 3 routes).
+    uncut_since: Option<u32>,
     /// The fraction of the schedule reached when `run` last paused.
     reached: f64,
 }
@@ -410,6 +414,7 @@ impl<'a, M: Metric> Anneal<'a, M> {
             epoch: 0,
             last_better: 0,
             last_polished: 0,
+            uncut_since: None,
             reached: 0.0,
         }
     }
@@ -589,12 +594,16 @@ impl<'a, M: Metric> Anneal<'a, M> {
                 self.polished[r].clone_from(&self.best.0[r]);
             }
         }
-        if self.shared {
+        let stale = self.uncut_since.is_some_and(|e| self.last_better <= e);
+        if self.shared && !stale {
             let better = giant::resplit(m, cands, &mut self.opt, &self.best.0, self.best_objective);
             if let Some(better) = better {
                 self.best_objective = RouteCosts::new(better.1.clone()).objective();
                 self.best = better;
                 self.last_better = epoch;
+                self.uncut_since = None;
+            } else {
+                self.uncut_since = Some(epoch);
             }
         }
         for w in self.workers.iter_mut() {

@@ -91,7 +91,7 @@ impl<M: Metric> Worker<'_, M> {
         self.save(g);
         self.plan.tours[g].insert(q, t as u32);
         self.plan.loads.set(g, length);
-        self.plan.reindex(g);
+        self.plan.reindex_from(g, q);
         self.note_emptiness(g);
         self.dirty.push(t as u32);
     }
@@ -106,43 +106,67 @@ impl<M: Metric> Worker<'_, M> {
     /// The cheapest non-blinked position for `t` in tour `g`.
     fn cheapest(&self, rng: &mut ChaCha8Rng, g: usize, t: usize) -> Option<(usize, f64)> {
         let len = self.plan.tours[g].len();
-        let mut best: Option<(usize, f64)> = None;
         // Positions left before the next blink: drawing the gap once (it is geometric) costs
         // one random number per blink instead of one per position.
         let mut gap = blink_gap(rng);
-        let mut consider = |q: usize, rng: &mut ChaCha8Rng| {
+        let mut price = |q: usize| {
             if gap == 0 {
                 gap = blink_gap(rng);
-                return;
+                return None;
             }
             gap -= 1;
-            let d = self.insertion_delta(g, q, t);
+            Some(self.insertion_delta(g, q, t))
+        };
+        if len <= FULL_SCAN_MAX {
+            return lowest(0..=len, &mut price);
+        }
+        let on_route = |u: &&u32| self.plan.route_of[**u as usize] as usize == g;
+        let near = self.cands.tasks(t);
+        if near.iter().any(|u| on_route(&u)) {
+            let beside = near.iter().filter(on_route).flat_map(|&u| {
+                let p = self.plan.pos[u as usize] as usize;
+                [p, p + 1]
+            });
+            lowest(beside, &mut price)
+        } else if self.far_scan {
+            strided(len, &mut price)
+        } else {
+            // At scale: only next to the depot, as the passes do, rather than O(route) prices
+            // per insertion.
+            lowest([0, len], &mut price)
+        }
+    }
+}
+
+/// The lowest priced of `positions` (the first on ties); `price` is `None` for a blinked one.
+fn lowest(
+    positions: impl IntoIterator<Item = usize>,
+    price: &mut impl FnMut(usize) -> Option<f64>,
+) -> Option<(usize, f64)> {
+    let mut best: Option<(usize, f64)> = None;
+    for q in positions {
+        if let Some(d) = price(q) {
             if best.is_none_or(|b| d < b.1) {
                 best = Some((q, d));
             }
-        };
-        let mut near = false;
-        if len > FULL_SCAN_MAX {
-            for &u in self.cands.tasks(t) {
-                if self.plan.route_of[u as usize] as usize == g {
-                    let p = self.plan.pos[u as usize] as usize;
-                    consider(p, rng);
-                    consider(p + 1, rng);
-                    near = true;
-                }
-            }
         }
-        if !near && len > FULL_SCAN_MAX && !self.far_scan {
-            // A long route none of whose tasks is near `t` (a nearby depot's), at scale: only
-            // next to the depot, as the passes do, rather than O(route) prices per insertion.
-            consider(0, rng);
-            consider(len, rng);
-        } else if !near {
-            for q in 0..=len {
-                consider(q, rng);
-            }
-        }
-        best
+    }
+    best
+}
+
+/// The cheapest position in a long route none of whose tasks is near the inserted one: every
+/// `stride`-th of its `len + 1` positions (stride √len), then every one around the best of
+/// those. A tour runs through neighbouring places, so its prices change little between
+/// neighbouring positions and the cheapest is seldom missed; and such a route seldom wins
+/// (0.4% of the insertions on rl5915 with 3 routes). Pricing all of it took a third of every
+/// iteration there, and this √len share of it gives three times the iterations per second.
+fn strided(len: usize, price: &mut impl FnMut(usize) -> Option<f64>) -> Option<(usize, f64)> {
+    let stride = ((len as f64).sqrt() as usize).max(1);
+    let sampled = lowest((0..=len).step_by(stride).chain([len]), price)?;
+    let around = sampled.0.saturating_sub(stride - 1)..=(sampled.0 + stride - 1).min(len);
+    match lowest(around, price) {
+        Some(refined) if refined.1 < sampled.1 => Some(refined),
+        _ => Some(sampled),
     }
 }
 
@@ -151,4 +175,56 @@ impl<M: Metric> Worker<'_, M> {
 fn blink_gap(rng: &mut ChaCha8Rng) -> u32 {
     let u: f64 = rng.random::<f64>().max(f64::MIN_POSITIVE);
     (u.ln() / (1.0 - BLINK).ln()).floor().min(u32::MAX as f64) as u32
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::SeedableRng;
+
+    use super::*;
+
+    /// The price of inserting `p` at each position of a tour from `depot` through `stops`.
+    fn prices(depot: [f64; 2], stops: &[[f64; 2]], p: [f64; 2]) -> Vec<f64> {
+        let d = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).hypot(a[1] - b[1]);
+        let at = |q: usize| {
+            if q == 0 || q > stops.len() {
+                depot
+            } else {
+                stops[q - 1]
+            }
+        };
+        (0..=stops.len())
+            .map(|q| d(at(q), p) + d(p, at(q + 1)) - d(at(q), at(q + 1)))
+            .collect()
+    }
+
+    #[test]
+    fn the_strided_scan_finds_the_cheapest_position_beside_a_tour_around_a_circle() {
+        // A tour around most of a circle from a depot at its centre, and tasks outside it in
+        // every direction: the strided scan must find what pricing every position finds.
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        for len in [49, 64, 200, 2000] {
+            let stops: Vec<[f64; 2]> = (0..len)
+                .map(|i| {
+                    let a = 5.5 * i as f64 / len as f64;
+                    [100.0 * a.cos(), 100.0 * a.sin()]
+                })
+                .collect();
+            for _ in 0..50 {
+                let a = rng.random_range(0.0..std::f64::consts::TAU);
+                let r = rng.random_range(105.0..400.0);
+                let all = prices([0.0, 0.0], &stops, [r * a.cos(), r * a.sin()]);
+                let full = lowest(0..=len, &mut |q| Some(all[q])).unwrap();
+                let found = strided(len, &mut |q| Some(all[q])).unwrap();
+                assert_eq!(found.1, full.1, "len {len}, angle {a}, radius {r}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_strided_scan_with_every_position_blinked_finds_none_and_with_some_still_one() {
+        assert_eq!(strided(100, &mut |_| None), None);
+        let found = strided(100, &mut |q| (q % 3 == 0).then_some(q as f64));
+        assert_eq!(found, Some((0, 0.0)));
+    }
 }

@@ -131,7 +131,7 @@ impl<M: Metric> Worker<'_, M> {
             self.dirty.extend([before, after]);
             let cost = crate::tour::tour_cost(self.m, r, &self.plan.tours[r]);
             self.plan.loads.set(r, cost);
-            self.plan.reindex(r);
+            self.plan.reindex_from(r, start);
             self.note_emptiness(r);
             done += 1;
         }

@@ -31,9 +31,16 @@ impl Plan {
 
     /// Refreshes `route_of` and `pos` for the tasks of tour `r`.
     pub fn reindex(&mut self, r: usize) {
-        for (i, &t) in self.tours[r].iter().enumerate() {
+        self.reindex_from(r, 0);
+    }
+
+    /// Refreshes `route_of` and `pos` for the tasks of tour `r` from position `from` on: after
+    /// an insertion or a removal there, the tasks before it are where they were, and a long
+    /// route's full refresh on every insertion was a tenth of an iteration's time.
+    pub fn reindex_from(&mut self, r: usize, from: usize) {
+        for (i, &t) in self.tours[r][from..].iter().enumerate() {
             self.route_of[t as usize] = r as u32;
-            self.pos[t as usize] = i as u32;
+            self.pos[t as usize] = (from + i) as u32;
         }
     }
 
@@ -53,5 +60,32 @@ impl Plan {
         self.loads.set(b, cost_b);
         self.reindex(a);
         self.reindex(b);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reindexing_from_a_changed_position_matches_a_full_reindex() {
+        // Two agents (nodes 0, 1), tasks 2..=9; an insertion and a removal in route 0, a
+        // removal in route 1, each reindexed from where it happened.
+        let mut plan = Plan::new(vec![vec![2, 3, 4, 5], vec![6, 7, 8]], vec![0.0, 0.0], 10);
+        plan.tours[0].insert(2, 9);
+        plan.reindex_from(0, 2);
+        assert_eq!((plan.pos[9], plan.pos[4], plan.pos[5]), (2, 3, 4));
+        for t in plan.tours[0].drain(1..3) {
+            plan.route_of[t as usize] = u32::MAX;
+        }
+        plan.reindex_from(0, 1);
+        plan.route_of[plan.tours[1].remove(1) as usize] = u32::MAX;
+        plan.reindex_from(1, 1);
+        let fresh = Plan::new(plan.tours.clone(), vec![0.0, 0.0], 10);
+        assert_eq!(plan.route_of, fresh.route_of);
+        for t in [2, 4, 5, 6, 8] {
+            assert_eq!(plan.pos[t], fresh.pos[t], "task {t}");
+        }
+        assert_eq!((plan.pos[4], plan.pos[8]), (1, 1));
     }
 }
