@@ -357,7 +357,7 @@ pub struct Anneal<'a, M: Metric> {
     last_polished: u32,
     /// The epoch at which re-cutting the best found nothing, while no better plan has come
     /// since: the cut is a function of the best alone, so it is not tried again until one
-    /// does (it took a fifth of the phase's time on rl5915 with 3 routes).
+    /// does (it took a fifth of a 6 s run on rl5915 with 3 routes).
     uncut_since: Option<u32>,
     /// The fraction of the schedule reached when `run` last paused.
     reached: f64,

@@ -158,8 +158,8 @@ fn lowest(
 /// `stride`-th of its `len + 1` positions (stride √len), then every one around the best of
 /// those. A tour runs through neighbouring places, so its prices change little between
 /// neighbouring positions and the cheapest is seldom missed; and such a route seldom wins
-/// (0.4% of the insertions on rl5915 with 3 routes). Pricing all of it took a third of every
-/// iteration there, and this √len share of it gives three times the iterations per second.
+/// (0.4% of the insertions on rl5915 with 3 routes). Pricing all of it took four fifths of the
+/// improvement phase's time there; pricing √len of it runs three times the epochs in 10 s.
 fn strided(len: usize, price: &mut impl FnMut(usize) -> Option<f64>) -> Option<(usize, f64)> {
     let stride = ((len as f64).sqrt() as usize).max(1);
     let sampled = lowest((0..=len).step_by(stride).chain([len]), price)?;

@@ -36,7 +36,7 @@ impl Plan {
 
     /// Refreshes `route_of` and `pos` for the tasks of tour `r` from position `from` on: after
     /// an insertion or a removal there, the tasks before it are where they were, and a long
-    /// route's full refresh on every insertion was a tenth of an iteration's time.
+    /// route's full refresh on every insertion was a tenth of a 6 s run on rl5915 with 3 routes.
     pub fn reindex_from(&mut self, r: usize, from: usize) {
         for (i, &t) in self.tours[r][from..].iter().enumerate() {
             self.route_of[t as usize] = r as u32;
