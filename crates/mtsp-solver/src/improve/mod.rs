@@ -48,6 +48,17 @@ const TEMPERATURE_END: f64 = 0.0001;
 /// With no new best in this many epochs (and half of those run so far), the phase ends.
 const STALL_EPOCHS: u32 = 2000;
 
+/// A budget with room for more than this many iterations per task and worker is run as
+/// several anneals (legs), each from the phase's start with the whole temperature schedule, and
+/// the best plan of any leg kept. On the He & Hao Set I rows the anneal settles into its basin
+/// early: lin318 with 5 routes ends no lower after 400,000 iterations than after 100,000 (medians
+/// of three and twelve seeds, one thread), while the best of four runs of 100,000 ends 1.5%
+/// lower than one of 400,000 (BENCHMARKS.md, "Restarts").
+const LEG_ITERATIONS_PER_TASK: u64 = 300;
+
+/// At most this many legs: each must stay long enough to cool.
+const MAX_LEGS: u64 = 4;
+
 /// Once the makespan equals the lower bound (it is optimal), only the total can still fall:
 /// the phase ends after this many epochs without a new best.
 const STALL_EPOCHS_AT_BOUND: u32 = 64;
@@ -170,6 +181,19 @@ impl<'a, M: Metric> Worker<'a, M> {
         } else {
             self.empty.remove(&(r as u32));
         }
+    }
+
+    /// Starts a new leg from `tours` (the phase's start): the plan and this worker's best both.
+    fn restart(&mut self, tours: &[Vec<u32>], costs: &[f64]) {
+        let nodes = self.plan.route_of.len();
+        self.plan = Plan::new(tours.to_vec(), costs.to_vec(), nodes);
+        self.empty = empty_routes(&self.plan);
+        self.best = (tours.to_vec(), costs.to_vec());
+        self.best_objective = self.plan.loads.objective();
+        self.stale.clear();
+        self.is_stale.fill(false);
+        self.gains = 0;
+        self.retarget();
     }
 
     fn retarget(&mut self) {
@@ -361,6 +385,26 @@ pub struct Anneal<'a, M: Metric> {
     uncut_since: Option<u32>,
     /// The fraction of the schedule reached when `run` last paused.
     reached: f64,
+    /// The plan the phase started from, where every leg starts, and the moves before it.
+    start: (Vec<Vec<u32>>, Vec<f64>),
+    start_moves: u64,
+    /// How many legs the schedule is cut into (`LEG_ITERATIONS_PER_TASK`): known at once for
+    /// an iteration budget, measured from the first epochs' pace for a time limit.
+    legs: Option<u64>,
+    /// The leg running: `best` and the stall count are this leg's.
+    leg: u64,
+    /// The best plan of the earlier legs.
+    kept: Option<Kept>,
+}
+
+/// The best plan of a finished leg: its tours, their costs, its objective, and the moves along
+/// its line of descent.
+#[derive(Clone)]
+struct Kept {
+    tours: Vec<Vec<u32>>,
+    costs: Vec<f64>,
+    objective: Objective,
+    moves: u64,
 }
 
 impl<'a, M: Metric> Anneal<'a, M> {
@@ -379,6 +423,12 @@ impl<'a, M: Metric> Anneal<'a, M> {
         debug_assert!(nodes - agents >= 2);
         let start = Instant::now();
         let threads = budget.threads.max(1);
+        let cap = budget.iterations.map(|i| i.div_ceil(threads as u64));
+        let legs = match (budget.deadline, cap) {
+            (None, Some(cap)) => Some(legs_for(cap, nodes - agents)),
+            (None, None) => Some(1),
+            (Some(_), _) => None,
+        };
         let workers = (0..threads)
             .map(|i| {
                 let seed = budget.seed ^ (0x9E37_79B9_7F4A_7C15u64.wrapping_mul(i as u64 + 1));
@@ -402,12 +452,12 @@ impl<'a, M: Metric> Anneal<'a, M> {
                 span: budget.deadline.map(|d| d.saturating_duration_since(start)),
                 from: 0.0,
                 base: 0,
-                cap: budget.iterations.map(|i| i.div_ceil(threads as u64)),
+                cap,
             },
             workers,
             best: (plan.tours.clone(), plan.loads.costs().to_vec()),
             best_objective: plan.loads.objective(),
-            polished: plan.tours,
+            polished: plan.tours.clone(),
             committed: moves,
             best_from: None,
             passes,
@@ -416,6 +466,11 @@ impl<'a, M: Metric> Anneal<'a, M> {
             last_polished: 0,
             uncut_since: None,
             reached: 0.0,
+            start: (plan.tours.clone(), plan.loads.costs().to_vec()),
+            start_moves: moves,
+            legs,
+            leg: 0,
+            kept: None,
         }
     }
 
@@ -424,9 +479,19 @@ impl<'a, M: Metric> Anneal<'a, M> {
         self.clock.span
     }
 
-    /// The best plan so far: its tours and their costs.
+    /// The best plan so far, of every leg: its tours and their costs.
     pub fn best(&self) -> (&[Vec<u32>], &[f64]) {
-        (&self.best.0, &self.best.1)
+        match self.earlier() {
+            Some(k) => (&k.tours, &k.costs),
+            None => (&self.best.0, &self.best.1),
+        }
+    }
+
+    /// The best plan of the earlier legs, if it beats this leg's.
+    fn earlier(&self) -> Option<&Kept> {
+        self.kept
+            .as_ref()
+            .filter(|k| !self.best_objective.better_than(&k.objective))
     }
 
     /// The iterations each worker has run (the first worker's; they run the same count).
@@ -498,7 +563,8 @@ impl<'a, M: Metric> Anneal<'a, M> {
     /// The best plan and the passes so far.
     pub fn finish(self) -> (Plan, u32) {
         let pass = self.pass();
-        (Plan::new(self.best.0, self.best.1, self.nodes), pass)
+        let (tours, costs) = self.best();
+        (Plan::new(tours.to_vec(), costs.to_vec(), self.nodes), pass)
     }
 
     /// One epoch of `epoch_len` iterations per worker (fewer if `deadline` comes first), then
@@ -510,13 +576,23 @@ impl<'a, M: Metric> Anneal<'a, M> {
         epoch_len: u64,
         deadline: Option<Instant>,
     ) -> Option<StopReason> {
+        if let Some(legs) = self.legs {
+            let reached = self.clock.fraction(self.workers[0].iterations);
+            let leg = ((reached * legs as f64) as u64).min(legs - 1);
+            if leg > self.leg {
+                self.next_leg(leg);
+            }
+        }
         let (stop, clock, t0, t1) = (self.stop, &self.clock, self.t0, self.t1);
+        let (legs, leg) = (self.legs.unwrap_or(1) as f64, self.leg as f64);
         self.workers.par_iter_mut().for_each(|w| {
             for _ in 0..epoch_len {
                 if stop.is_stopped() || deadline.is_some_and(|d| Instant::now() >= d) {
                     break;
                 }
-                let fraction = clock.fraction(w.iterations);
+                // How far through its leg's schedule: a leg's end holds cold until the next
+                // epoch starts the next one.
+                let fraction = (clock.fraction(w.iterations) * legs - leg).clamp(0.0, 1.0);
                 let temperature = t0 * (t1 / t0).powf(fraction);
                 w.iterate(temperature);
             }
@@ -531,13 +607,26 @@ impl<'a, M: Metric> Anneal<'a, M> {
                 self.best_from = Some(i);
             }
         }
-        let best_loads = RouteCosts::new(self.best.1.clone());
-        watch.moves = self.committed + self.best_from.map_or(0, |i| self.workers[i].gains);
+        let leg_moves = self.leg_moves();
+        // Reports follow the best of every leg: a later leg's new best that does not beat an
+        // earlier leg's is no point of the curve.
+        let (tours, costs, objective, moves, new) = match self.earlier() {
+            Some(k) => (&k.tours, &k.costs, k.objective, k.moves, false),
+            None => (
+                &self.best.0,
+                &self.best.1,
+                self.best_objective,
+                leg_moves,
+                self.last_better == epoch,
+            ),
+        };
+        watch.moves = moves;
+        let best_loads = RouteCosts::new(costs.clone());
         let pass = self.pass();
         // A new best is a point of the curve; otherwise report at the usual pace only, since
         // epochs of a small problem take microseconds.
-        let stop = if self.last_better == epoch {
-            watch.milestone_plan(Phase::Improve, pass, &best_loads, &self.best.0)
+        let stop = if new {
+            watch.milestone_plan(Phase::Improve, pass, &best_loads, tours)
         } else {
             watch.tick(Phase::Improve, pass, &best_loads)
         };
@@ -546,19 +635,71 @@ impl<'a, M: Metric> Anneal<'a, M> {
         }
         let at_bound = self
             .lower_bound
-            .is_some_and(|lb| self.best_objective.max <= lb * (1.0 + 1e-9));
+            .is_some_and(|lb| objective.max <= lb * (1.0 + 1e-9));
         if at_bound && epoch - self.last_better >= STALL_EPOCHS_AT_BOUND {
             return Some(StopReason::LowerBound);
         }
         if epoch - self.last_better >= STALL_EPOCHS.max(epoch / 2) {
             return Some(StopReason::Stalled);
         }
+        if self.legs.is_none() && epoch == SYNC_EVERY {
+            self.legs = Some(self.measured_legs());
+        }
         if epoch % SYNC_EVERY == 0 {
-            self.committed = watch.moves;
+            self.committed = leg_moves;
             self.best_from = None;
             self.sync();
         }
         None
+    }
+
+    /// The moves along this leg's best's line of descent.
+    fn leg_moves(&self) -> u64 {
+        self.committed + self.best_from.map_or(0, |i| self.workers[i].gains)
+    }
+
+    /// The legs for a time limit, from the pace of the epochs so far: the iterations each
+    /// worker is on course to run by the deadline (or its iteration cap, if sooner).
+    fn measured_legs(&self) -> u64 {
+        let done = self.workers[0].iterations - self.clock.base;
+        let elapsed = self.clock.start.elapsed().as_secs_f64().max(1e-9);
+        let by_time = self.clock.span.map_or(u64::MAX, |s| {
+            (done as f64 / elapsed * s.as_secs_f64()) as u64
+        });
+        let total = self.clock.cap.map_or(by_time, |c| c.min(by_time));
+        legs_for(total, self.nodes - self.agents)
+    }
+
+    /// Keeps this leg's best if it beats the earlier legs', and starts leg `leg` from the
+    /// phase's start in every worker.
+    fn next_leg(&mut self, leg: u64) {
+        let beaten = self
+            .kept
+            .as_ref()
+            .is_some_and(|k| !self.best_objective.better_than(&k.objective));
+        if !beaten {
+            let moves = self.leg_moves();
+            let (tours, costs) = std::mem::replace(&mut self.best, self.start.clone());
+            self.kept = Some(Kept {
+                tours,
+                costs,
+                objective: self.best_objective,
+                moves,
+            });
+        } else {
+            self.best = self.start.clone();
+        }
+        self.best_objective = RouteCosts::new(self.start.1.clone()).objective();
+        self.polished.clone_from(&self.start.0);
+        self.committed = self.start_moves;
+        self.best_from = None;
+        self.leg = leg;
+        self.last_better = self.epoch;
+        self.last_polished = self.epoch;
+        self.uncut_since = None;
+        for w in self.workers.iter_mut() {
+            w.restart(&self.start.0, &self.start.1);
+        }
     }
 
     /// Polishes the best's changed routes (every route on small problems), re-cuts its chained
@@ -610,6 +751,12 @@ impl<'a, M: Metric> Anneal<'a, M> {
             w.reset(&self.best.0, &self.best.1);
         }
     }
+}
+
+/// Legs for `iterations` per worker on `tasks` tasks (`LEG_ITERATIONS_PER_TASK`).
+fn legs_for(iterations: u64, tasks: usize) -> u64 {
+    let per_leg = LEG_ITERATIONS_PER_TASK.saturating_mul(tasks.max(1) as u64);
+    (iterations / per_leg).clamp(1, MAX_LEGS)
 }
 
 /// How far through the phase a worker is, from 0 to 1, by time or by iterations.
@@ -697,6 +844,66 @@ mod tests {
     }
 
     #[test]
+    fn a_budget_with_room_for_several_anneals_is_cut_into_legs() {
+        assert_eq!(legs_for(0, 100), 1);
+        assert_eq!(legs_for(2 * LEG_ITERATIONS_PER_TASK * 100 - 1, 100), 1);
+        assert_eq!(legs_for(2 * LEG_ITERATIONS_PER_TASK * 100, 100), 2);
+        assert_eq!(legs_for(u64::MAX, 100), MAX_LEGS);
+        assert_eq!(legs_for(u64::MAX, 0), MAX_LEGS);
+    }
+
+    /// A whole plan of `tasks` tasks after `agents` depots, with every cost exact.
+    fn assert_whole(m: &Euclid, tours: &[Vec<u32>], costs: &[f64], agents: usize, tasks: usize) {
+        let mut seen: Vec<u32> = tours.concat();
+        seen.sort_unstable();
+        assert_eq!(
+            seen,
+            (agents as u32..(agents + tasks) as u32).collect::<Vec<_>>()
+        );
+        for (g, tour) in tours.iter().enumerate() {
+            assert!((costs[g] - tour_cost(m, g, tour)).abs() < 1e-9, "route {g}");
+        }
+    }
+
+    #[test]
+    fn each_leg_starts_from_the_start_and_the_best_of_every_leg_is_kept() {
+        let (k, n) = (3, 40);
+        let (m, cands, plan) = partitioned(k, n, 2);
+        let start = plan.loads.objective();
+        let stop = StopSignal::new();
+        let mut silent = Silent;
+        let mut watch = RunControl::new(None, None, &mut silent, &stop);
+        // Four legs' worth of iterations per worker, on two workers.
+        let per_worker = MAX_LEGS * LEG_ITERATIONS_PER_TASK * n as u64;
+        let budget = iterations(&stop, 2 * per_worker, 3);
+        let mut phase = Anneal::new(&m, &cands, k, plan, 0, &budget, 0);
+        assert_eq!(phase.legs, Some(MAX_LEGS));
+        // Just into the second leg: its first epoch restarted every worker from the start.
+        assert_eq!(phase.run(&mut watch, Some(0.26)), None);
+        assert_eq!(phase.leg, 1);
+        let first = phase.kept.clone().expect("leg 0's best");
+        let first_objective = first.objective;
+        assert_whole(&m, &first.tours, &first.costs, k, n);
+        assert!(first_objective.better_than(&start));
+        for w in &phase.workers {
+            assert!(!w.best_objective.better_than(&phase.best_objective));
+        }
+        // What the phase reports is the better of the two legs' bests.
+        let (tours, costs) = phase.best();
+        let reported = RouteCosts::new(costs.to_vec()).objective();
+        assert!(!first_objective.better_than(&reported));
+        assert!(!phase.best_objective.better_than(&reported));
+        assert_whole(&m, tours, costs, k, n);
+        // On to the end of the last leg.
+        phase.resume(None, Some(per_worker - phase.iterations()), 0);
+        assert_eq!(phase.run(&mut watch, None), Some(StopReason::Iterations));
+        assert_eq!(phase.leg, MAX_LEGS - 1);
+        let (end, _) = phase.finish();
+        assert!(!first_objective.better_than(&end.loads.objective()));
+        assert_whole(&m, &end.tours, end.loads.costs(), k, n);
+    }
+
+    #[test]
     fn the_best_plan_kept_route_by_route_is_a_whole_plan_with_exact_costs() {
         // Two workers and enough iterations for many new bests, syncs and polishes: a route
         // changed but not copied into the best would leave a task twice or a cost stale.
@@ -709,13 +916,7 @@ mod tests {
             let mut watch = RunControl::new(None, None, &mut silent, &stop);
             let budget = iterations(&stop, 6000, seed);
             let (best, _, _) = improve(&m, &cands, k, plan, 0, &budget, &mut watch);
-            let mut seen: Vec<u32> = best.tours.concat();
-            seen.sort_unstable();
-            assert_eq!(seen, (k as u32..(k + n) as u32).collect::<Vec<_>>());
-            for (g, tour) in best.tours.iter().enumerate() {
-                let exact = tour_cost(&m, g, tour);
-                assert!((best.loads.cost(g) - exact).abs() < 1e-9, "route {g}");
-            }
+            assert_whole(&m, &best.tours, best.loads.costs(), k, n);
             // The search finds better plans here; a best whose objective moved on while its
             // tours stayed behind would hand back the start.
             assert!(best.loads.objective().better_than(&start), "seed {seed}");
