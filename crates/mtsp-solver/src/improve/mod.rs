@@ -185,15 +185,9 @@ impl<'a, M: Metric> Worker<'a, M> {
 
     /// Starts a new leg from `tours` (the phase's start): the plan and this worker's best both.
     fn restart(&mut self, tours: &[Vec<u32>], costs: &[f64]) {
-        let nodes = self.plan.route_of.len();
-        self.plan = Plan::new(tours.to_vec(), costs.to_vec(), nodes);
-        self.empty = empty_routes(&self.plan);
         self.best = (tours.to_vec(), costs.to_vec());
-        self.best_objective = self.plan.loads.objective();
-        self.stale.clear();
-        self.is_stale.fill(false);
-        self.gains = 0;
-        self.retarget();
+        self.best_objective = RouteCosts::new(costs.to_vec()).objective();
+        self.reset(tours, costs);
     }
 
     fn retarget(&mut self) {
