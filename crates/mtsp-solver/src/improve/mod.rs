@@ -372,6 +372,10 @@ pub struct Anneal<'a, M: Metric> {
     passes: u32,
     epoch: u32,
     last_better: u32,
+    /// The last epoch with a new best of every leg: the phase ends when that stalls, not when
+    /// one leg does (a small problem's legs each find the same plan, and should not each
+    /// restart the count).
+    last_gain: u32,
     last_polished: u32,
     /// The epoch at which re-cutting the best found nothing, while no better plan has come
     /// since: the cut is a function of the best alone, so it is not tried again until one
@@ -457,6 +461,7 @@ impl<'a, M: Metric> Anneal<'a, M> {
             passes,
             epoch: 0,
             last_better: 0,
+            last_gain: 0,
             last_polished: 0,
             uncut_since: None,
             reached: 0.0,
@@ -593,13 +598,17 @@ impl<'a, M: Metric> Anneal<'a, M> {
         });
         self.epoch += 1;
         let epoch = self.epoch;
+        let mut better = false;
         for (i, w) in self.workers.iter().enumerate() {
             if w.best_objective.better_than(&self.best_objective) {
                 self.best = w.best.clone();
                 self.best_objective = w.best_objective;
-                self.last_better = epoch;
                 self.best_from = Some(i);
+                better = true;
             }
+        }
+        if better {
+            self.improved();
         }
         let leg_moves = self.leg_moves();
         // Reports follow the best of every leg: a later leg's new best that does not beat an
@@ -630,10 +639,10 @@ impl<'a, M: Metric> Anneal<'a, M> {
         let at_bound = self
             .lower_bound
             .is_some_and(|lb| objective.max <= lb * (1.0 + 1e-9));
-        if at_bound && epoch - self.last_better >= STALL_EPOCHS_AT_BOUND {
+        if at_bound && epoch - self.last_gain >= STALL_EPOCHS_AT_BOUND {
             return Some(StopReason::LowerBound);
         }
-        if epoch - self.last_better >= STALL_EPOCHS.max(epoch / 2) {
+        if epoch - self.last_gain >= STALL_EPOCHS.max(epoch / 2) {
             return Some(StopReason::Stalled);
         }
         if self.legs.is_none() && epoch == SYNC_EVERY {
@@ -645,6 +654,19 @@ impl<'a, M: Metric> Anneal<'a, M> {
             self.sync();
         }
         None
+    }
+
+    /// Notes a new best of this leg, which is a new best of the phase unless an earlier leg's
+    /// is at least as good.
+    fn improved(&mut self) {
+        self.last_better = self.epoch;
+        let beaten = self
+            .kept
+            .as_ref()
+            .is_some_and(|k| !self.best_objective.better_than(&k.objective));
+        if !beaten {
+            self.last_gain = self.epoch;
+        }
     }
 
     /// The moves along this leg's best's line of descent.
@@ -723,7 +745,7 @@ impl<'a, M: Metric> Anneal<'a, M> {
                 }
                 self.best.1 = all;
                 self.best_objective = objective;
-                self.last_better = epoch;
+                self.improved();
             }
             for &r in &changed {
                 self.polished[r].clone_from(&self.best.0[r]);
@@ -735,7 +757,7 @@ impl<'a, M: Metric> Anneal<'a, M> {
             if let Some(better) = better {
                 self.best_objective = RouteCosts::new(better.1.clone()).objective();
                 self.best = better;
-                self.last_better = epoch;
+                self.improved();
                 self.uncut_since = None;
             } else {
                 self.uncut_since = Some(epoch);
@@ -895,6 +917,24 @@ mod tests {
         let (end, _) = phase.finish();
         assert!(!first_objective.better_than(&end.loads.objective()));
         assert_whole(&m, &end.tours, end.loads.costs(), k, n);
+    }
+
+    #[test]
+    fn legs_that_find_nothing_better_end_stalled_as_one_anneal_would() {
+        // Four tasks: the first leg finds the best plan at once, and every later leg finds it
+        // again. A stall count restarted with each leg would run the whole budget.
+        let (k, n) = (2, 4);
+        let (m, cands, plan) = partitioned(k, n, 4);
+        let stop = StopSignal::new();
+        let mut silent = Silent;
+        let mut watch = RunControl::new(None, None, &mut silent, &stop);
+        let per_worker = 4 * u64::from(STALL_EPOCHS) * EPOCH;
+        let budget = iterations(&stop, 2 * per_worker, 1);
+        let mut phase = Anneal::new(&m, &cands, k, plan, 0, &budget, 0);
+        assert_eq!(phase.legs, Some(MAX_LEGS));
+        assert_eq!(phase.run(&mut watch, None), Some(StopReason::Stalled));
+        assert!(phase.leg >= 1, "the stall came before a second leg");
+        assert!(phase.iterations() < per_worker);
     }
 
     #[test]
