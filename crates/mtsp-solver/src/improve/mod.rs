@@ -660,11 +660,7 @@ impl<'a, M: Metric> Anneal<'a, M> {
     /// is at least as good.
     fn improved(&mut self) {
         self.last_better = self.epoch;
-        let beaten = self
-            .kept
-            .as_ref()
-            .is_some_and(|k| !self.best_objective.better_than(&k.objective));
-        if !beaten {
+        if self.earlier().is_none() {
             self.last_gain = self.epoch;
         }
     }
@@ -689,11 +685,7 @@ impl<'a, M: Metric> Anneal<'a, M> {
     /// Keeps this leg's best if it beats the earlier legs', and starts leg `leg` from the
     /// phase's start in every worker.
     fn next_leg(&mut self, leg: u64) {
-        let beaten = self
-            .kept
-            .as_ref()
-            .is_some_and(|k| !self.best_objective.better_than(&k.objective));
-        if !beaten {
+        if self.earlier().is_none() {
             let moves = self.leg_moves();
             let (tours, costs) = std::mem::replace(&mut self.best, self.start.clone());
             self.kept = Some(Kept {
