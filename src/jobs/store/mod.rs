@@ -255,10 +255,14 @@ impl Store {
         };
         // One connection: SQLite has one writer anyway, a read-then-write transaction on a
         // second connection could fail with SQLITE_BUSY, and an in-memory database lives and
-        // dies with its connection, which must therefore never be closed.
+        // dies with its connection, which must therefore never be closed. Hence no ping before
+        // an acquire either: a caller dropped during that ping (a client that gave up) drops the
+        // connection with it (transact-rs/sqlx#1869), and the pool would reopen an empty
+        // database. The ping buys nothing here: SQLite has no server to lose.
         let pool = SqlitePoolOptions::new()
             .max_connections(1)
             .min_connections(1)
+            .test_before_acquire(false)
             .idle_timeout(None)
             .max_lifetime(None)
             .connect_with(options)

@@ -539,3 +539,42 @@ async fn a_second_server_on_one_sqlite_file_is_refused_and_the_file_keeps_its_jo
     store.close().await;
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A client that gives up drops its handler and the store call with it. An in-memory database
+/// lives only in its one connection, so no cancellation may ever close that connection: this
+/// drops thousands of reads after each number of polls they can be caught at, and then reads
+/// the job back.
+#[tokio::test]
+async fn store_calls_cancelled_part_way_leave_an_in_memory_store_whole() {
+    use std::future::Future;
+    use std::task::Poll;
+    let store = Store::open("sqlite::memory:", LEASE).await.unwrap();
+    let o = Owner::named("o");
+    let job = created(&store, &o, b"kept").await;
+    let mut cancelled = 0;
+    for i in 0..2000 {
+        let mut call = std::pin::pin!(store.get(&o, job.id, TTL));
+        let mut polls = 0;
+        let finished = std::future::poll_fn(|cx| {
+            polls += 1;
+            match call.as_mut().poll(cx) {
+                Poll::Ready(_) => Poll::Ready(true),
+                Poll::Pending if polls > i % 8 => Poll::Ready(false),
+                Poll::Pending => {
+                    cx.waker().wake_by_ref();
+                    Poll::Pending
+                }
+            }
+        })
+        .await;
+        if !finished {
+            cancelled += 1;
+        }
+        tokio::task::yield_now().await;
+    }
+    assert!(
+        cancelled > 0,
+        "no call was cancelled: the test tested nothing"
+    );
+    assert_eq!(store.get(&o, job.id, TTL).await.unwrap(), Some(job));
+}
