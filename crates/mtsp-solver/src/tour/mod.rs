@@ -128,30 +128,54 @@ pub const EXACT_MAX: usize = 8;
 
 /// Replaces `tour` by an optimal order (Held–Karp dynamic programming) and returns its cost.
 /// Meant for tours of at most `EXACT_MAX` tasks; O(2^len · len²).
+///
+/// The improvement phase calls this on every short route it changes (most routes when a
+/// thousand agents share five thousand tasks), so the tables live on the stack and the
+/// distances among the tour's nodes are read once into a local matrix: the recursion then
+/// makes len² + 2·len metric calls instead of 2^len · len².
 pub fn solve_exact(m: &impl Metric, depot: usize, tour: &mut [u32]) -> f64 {
+    const CELLS: usize = (1 << EXACT_MAX) * EXACT_MAX;
     let n = tour.len();
     assert!(n <= EXACT_MAX, "exact solve of {n} tasks");
     if n <= 1 {
         return tour_cost(m, depot, tour);
     }
-    let full = 1usize << n;
-    let mut best = vec![f64::INFINITY; full * n];
-    let mut from = vec![u8::MAX; full * n];
+    // between[j * n + k] is task j to task k; out[j] the depot to j, back[j] j to the depot.
+    let mut between = [0.0f64; EXACT_MAX * EXACT_MAX];
+    let (mut out, mut back) = ([0.0f64; EXACT_MAX], [0.0f64; EXACT_MAX]);
     for j in 0..n {
-        best[(1 << j) * n + j] = m.dist(depot, tour[j] as usize);
+        let tj = tour[j] as usize;
+        out[j] = m.dist(depot, tj);
+        back[j] = m.dist(tj, depot);
+        for k in 0..n {
+            if k != j {
+                between[j * n + k] = m.dist(tj, tour[k] as usize);
+            }
+        }
+    }
+    let full = 1usize << n;
+    let mut best = [f64::INFINITY; CELLS];
+    let mut from = [u8::MAX; CELLS];
+    for j in 0..n {
+        best[(1 << j) * n + j] = out[j];
     }
     for mask in 1..full {
-        for j in 0..n {
+        // The tasks in `mask`, lowest first, then those not in it: the order the comparisons
+        // were made in when every pair was tried, so ties resolve as they did.
+        let mut ends = mask;
+        while ends != 0 {
+            let j = ends.trailing_zeros() as usize;
+            ends &= ends - 1;
             let here = best[mask * n + j];
-            if mask & (1 << j) == 0 || !here.is_finite() {
+            if !here.is_finite() {
                 continue;
             }
-            for k in 0..n {
-                if mask & (1 << k) != 0 {
-                    continue;
-                }
+            let mut rest = !mask & (full - 1);
+            while rest != 0 {
+                let k = rest.trailing_zeros() as usize;
+                rest &= rest - 1;
                 let next = mask | (1 << k);
-                let c = here + m.dist(tour[j] as usize, tour[k] as usize);
+                let c = here + between[j * n + k];
                 if c < best[next * n + k] {
                     best[next * n + k] = c;
                     from[next * n + k] = j as u8;
@@ -163,16 +187,17 @@ pub fn solve_exact(m: &impl Metric, depot: usize, tour: &mut [u32]) -> f64 {
     let mut end = 0;
     let mut end_cost = f64::INFINITY;
     for j in 0..n {
-        let c = best[last_mask * n + j] + m.dist(tour[j] as usize, depot);
+        let c = best[last_mask * n + j] + back[j];
         if c < end_cost {
             end_cost = c;
             end = j;
         }
     }
-    let mut order = Vec::with_capacity(n);
-    let (mut mask, mut j) = (last_mask, end);
+    let mut order = [0u32; EXACT_MAX];
+    let (mut mask, mut j, mut at) = (last_mask, end, n);
     loop {
-        order.push(tour[j]);
+        at -= 1;
+        order[at] = tour[j];
         let prev = from[mask * n + j];
         mask &= !(1 << j);
         if prev == u8::MAX {
@@ -180,11 +205,11 @@ pub fn solve_exact(m: &impl Metric, depot: usize, tour: &mut [u32]) -> f64 {
         }
         j = prev as usize;
     }
-    order.reverse();
+    let order = &order[..n];
     let current = tour_cost(m, depot, tour);
-    let proposed = tour_cost(m, depot, &order);
+    let proposed = tour_cost(m, depot, order);
     if proposed < current {
-        tour.copy_from_slice(&order);
+        tour.copy_from_slice(order);
         proposed
     } else {
         current
@@ -258,6 +283,24 @@ pub(crate) mod tests {
             let got = solve_exact(&m, 0, &mut tour);
             prop_assert!((got - best).abs() < 1e-9, "exact {got} brute {best}");
             prop_assert!((got - tour_cost(&m, 0, &tour)).abs() < 1e-9);
+        }
+
+        #[test]
+        fn exact_matches_brute_force_on_asymmetric_non_metric_matrices(
+            cells in prop::collection::vec(0.0..100.0f64, 81),
+            size in 2..=9usize,
+            depot in 0..9usize,
+        ) {
+            let depot = depot % size;
+            let rows: Vec<Vec<f64>> = (0..size)
+                .map(|a| (0..size).map(|b| if a == b { 0.0 } else { cells[a * 9 + b] }).collect())
+                .collect();
+            let m = UserMatrix::new(Arc::new(Matrix::from_rows(rows).unwrap()));
+            let mut tour: Vec<u32> = (0..size as u32).filter(|&t| t as usize != depot).collect();
+            let best = brute_force(&m, depot, &tour);
+            let got = solve_exact(&m, depot, &mut tour);
+            prop_assert!((got - best).abs() < 1e-9, "exact {got} brute {best}");
+            prop_assert!((got - tour_cost(&m, depot, &tour)).abs() < 1e-9);
         }
     }
 
