@@ -194,10 +194,11 @@ pub fn solve_exact(m: &impl Metric, depot: usize, tour: &mut [u32]) -> f64 {
         }
     }
     let mut order = [0u32; EXACT_MAX];
-    let (mut mask, mut j, mut at) = (last_mask, end, n);
+    // Filled from the back: the walk goes from the last task to the first.
+    let (mut mask, mut j, mut slot) = (last_mask, end, n);
     loop {
-        at -= 1;
-        order[at] = tour[j];
+        slot -= 1;
+        order[slot] = tour[j];
         let prev = from[mask * n + j];
         mask &= !(1 << j);
         if prev == u8::MAX {
