@@ -28,6 +28,7 @@ use crate::progress::{Phase, StopReason, StopSignal};
 use crate::search::fast::{keeps_floor, route_floor, FAR_SCAN_TASKS};
 use crate::tour::all::{optimize_routes, Depth};
 use crate::tour::local::{Seeds, TourOpt};
+use crate::tour::memo::ExactMemo;
 
 /// Iterations each worker runs between two looks at the others.
 const EPOCH: u64 = 256;
@@ -84,6 +85,9 @@ pub(super) struct Worker<'a, M: Metric> {
     agents: usize,
     plan: Plan,
     opt: TourOpt,
+    /// The touched routes short enough to solve exactly are solved through this memo: the same
+    /// tours recur (`tour::memo`).
+    exact: ExactMemo<'a, M>,
     /// Routes changed in this iteration, with their tours and costs before it.
     saved: Vec<(usize, Vec<u32>, f64)>,
     removed: Vec<u32>,
@@ -132,6 +136,7 @@ impl<'a, M: Metric> Worker<'a, M> {
             agents,
             plan: Plan::new(plan.tours.clone(), plan.loads.costs().to_vec(), nodes),
             opt: TourOpt::new(nodes),
+            exact: ExactMemo::new(m),
             saved: Vec::new(),
             removed: Vec::new(),
             dirty: Vec::new(),
@@ -233,12 +238,13 @@ impl<'a, M: Metric> Worker<'a, M> {
         self.recreate(&mut rng, self.target);
         for i in 0..self.saved.len() {
             let r = self.saved[i].0;
-            let cost = self.opt.optimize(
-                self.m,
+            let cost = self.exact.optimize(
+                &mut self.opt,
                 self.cands,
                 r,
                 &mut self.plan.tours[r],
                 Seeds::Only(&self.dirty),
+                None,
             );
             self.plan.loads.set(r, cost);
         }
@@ -356,6 +362,8 @@ pub struct Anneal<'a, M: Metric> {
     lower_bound: Option<f64>,
     shared: bool,
     opt: TourOpt,
+    /// The polish's exact solves of short routes (`tour::memo`).
+    exact: ExactMemo<'a, M>,
     t0: f64,
     t1: f64,
     clock: Clock,
@@ -443,6 +451,7 @@ impl<'a, M: Metric> Anneal<'a, M> {
             lower_bound: budget.lower_bound,
             shared: budget.shared_depot,
             opt: TourOpt::new(nodes),
+            exact: ExactMemo::new(m),
             t0: TEMPERATURE_START * plan.loads.max(),
             t1: TEMPERATURE_END * plan.loads.max(),
             clock: Clock {
@@ -725,10 +734,26 @@ impl<'a, M: Metric> Anneal<'a, M> {
                 .collect();
             let mut tours: Vec<Vec<u32>> =
                 changed.iter().map(|&r| self.best.0[r].clone()).collect();
-            let costs = optimize_routes(m, cands, &mut tours, &changed, nodes, Depth::Deep);
             let mut all = self.best.1.clone();
-            for (&r, &c) in changed.iter().zip(&costs) {
-                all[r] = c;
+            // Short routes are solved exactly (what the polish would do to them), through the
+            // memo: a sync meets mostly the routes the last one left. The rest in parallel.
+            let mut long = Vec::new();
+            for (i, &r) in changed.iter().enumerate() {
+                match self.exact.solve(r, &mut tours[i]) {
+                    Some(cost) => all[r] = cost,
+                    None => long.push(i),
+                }
+            }
+            let long_agents: Vec<usize> = long.iter().map(|&i| changed[i]).collect();
+            let mut long_tours: Vec<Vec<u32>> = long
+                .iter()
+                .map(|&i| std::mem::take(&mut tours[i]))
+                .collect();
+            let costs =
+                optimize_routes(m, cands, &mut long_tours, &long_agents, nodes, Depth::Deep);
+            for ((&i, tour), c) in long.iter().zip(long_tours).zip(costs) {
+                tours[i] = tour;
+                all[changed[i]] = c;
             }
             let objective = RouteCosts::new(all.clone()).objective();
             if objective.better_than(&self.best_objective) {

@@ -68,28 +68,67 @@ fn inner(m: &impl Metric, s: &[u32]) -> f64 {
         .sum()
 }
 
-/// The change in length when the string `tour[p..p + len]` is replaced by `other`.
-pub fn replace_delta(
-    m: &impl Metric,
-    depot: usize,
-    tour: &[u32],
-    p: usize,
-    len: usize,
-    other: &[u32],
-) -> f64 {
-    let out = &tour[p..p + len];
-    let prev = if p == 0 { depot } else { tour[p - 1] as usize };
-    let next = if p + len == tour.len() {
-        depot
-    } else {
-        tour[p + len] as usize
-    };
-    let (of, ol) = (other[0] as usize, other[other.len() - 1] as usize);
-    let (sf, sl) = (out[0] as usize, out[len - 1] as usize);
-    m.dist(prev, of) + inner(m, other) + m.dist(ol, next)
-        - m.dist(prev, sf)
-        - inner(m, out)
-        - m.dist(sl, next)
+/// The strings of 1 to `CROSS_MAX` tasks that start at position `p` of a tour, with the parts
+/// of a cross-exchange's price that depend on one string alone. A task's exchanges with one
+/// partner pair each of its strings with each of the partner's, so these are computed once
+/// per string rather than once per pair: a third of the metric calls, in the passes that were
+/// a quarter of a 1000 × 5000 run.
+struct Strings {
+    /// The node before the strings and their first task.
+    prev: usize,
+    first: usize,
+    /// How many strings (the longest is `count` tasks).
+    count: usize,
+    /// For the string of `a + 1` tasks: its last task, the node after it, the length of the
+    /// path through it, and the length of the edge leaving it.
+    last: [usize; CROSS_MAX],
+    next: [usize; CROSS_MAX],
+    inner: [f64; CROSS_MAX],
+    leave: [f64; CROSS_MAX],
+    /// The edge from `prev` to `first`.
+    enter: f64,
+}
+
+impl Strings {
+    fn at(m: &impl Metric, depot: usize, tour: &[u32], p: usize) -> Strings {
+        let prev = if p == 0 { depot } else { tour[p - 1] as usize };
+        let first = tour[p] as usize;
+        let mut strings = Strings {
+            prev,
+            first,
+            count: CROSS_MAX.min(tour.len() - p),
+            last: [0; CROSS_MAX],
+            next: [0; CROSS_MAX],
+            inner: [0.0; CROSS_MAX],
+            leave: [0.0; CROSS_MAX],
+            enter: m.dist(prev, first),
+        };
+        for a in 0..strings.count {
+            let end = p + a + 1;
+            let last = tour[end - 1] as usize;
+            let next = if end == tour.len() {
+                depot
+            } else {
+                tour[end] as usize
+            };
+            strings.last[a] = last;
+            strings.next[a] = next;
+            strings.inner[a] = inner(m, &tour[p..end]);
+            strings.leave[a] = m.dist(last, next);
+        }
+        strings
+    }
+
+    /// The change in this tour's length when its string of `a` tasks is replaced by `other`'s
+    /// string of `b` tasks; `enter` is the edge from this string's `prev` to `other.first`.
+    #[inline]
+    fn replaced_by(&self, m: &impl Metric, a: usize, other: &Strings, b: usize, enter: f64) -> f64 {
+        let (a, b) = (a - 1, b - 1);
+        enter + other.inner[b] + m.dist(other.last[b], self.next[a])
+            - self.enter
+            - self.inner[a]
+            - self.leave[a]
+    }
 }
 
 enum Exchange {
@@ -122,6 +161,7 @@ impl<M: Metric> Fast<'_, M> {
         let current = plan.loads.objective();
         let mut best: Option<(Objective, usize, Exchange, f64, f64)> = None;
         self.refresh_prefix(plan, r);
+        let strings = Strings::at(m, r, &plan.tours[r], p);
         let mut tried = 0;
         for &u in self.cands.tasks(t) {
             let u = u as usize;
@@ -144,11 +184,14 @@ impl<M: Metric> Fast<'_, M> {
                     best = Some((obj, g, ex, cr, cg));
                 }
             };
-            for a in 1..=CROSS_MAX.min(tr.len() - p) {
-                for b in 1..=CROSS_MAX.min(tg.len() - q) {
-                    let (sr, sg) = (&tr[p..p + a], &tg[q..q + b]);
-                    let cr = plan.loads.cost(r) + replace_delta(m, r, tr, p, a, sg);
-                    let cg = plan.loads.cost(g) + replace_delta(m, g, tg, q, b, sr);
+            let ours = &strings;
+            let theirs = Strings::at(m, g, tg, q);
+            let enter_r = m.dist(ours.prev, theirs.first);
+            let enter_g = m.dist(theirs.prev, ours.first);
+            for a in 1..=ours.count {
+                for b in 1..=theirs.count {
+                    let cr = plan.loads.cost(r) + ours.replaced_by(m, a, &theirs, b, enter_r);
+                    let cg = plan.loads.cost(g) + theirs.replaced_by(m, b, ours, a, enter_g);
                     consider(cr, cg, Exchange::Cross { p, a, q, b });
                 }
             }
@@ -192,16 +235,16 @@ impl<M: Metric> Fast<'_, M> {
             }
         }
         let seeds = [t as u32];
-        let c_from = self.opt.optimize_priced(
-            m,
+        let c_from = self.exact.optimize(
+            &mut self.opt,
             self.cands,
             r,
             &mut self.trial_from,
             Seeds::Only(&seeds),
             Some(cost_r),
         );
-        let c_to = self.opt.optimize_priced(
-            m,
+        let c_to = self.exact.optimize(
+            &mut self.opt,
             self.cands,
             g,
             &mut self.trial_to,
@@ -271,8 +314,9 @@ mod tests {
             let (a, b) = (a.min(r.len() - p), b.min(g.len() - q));
             let r2: Vec<u32> = r[..p].iter().chain(&g[q..q + b]).chain(&r[p + a..]).copied().collect();
             let g2: Vec<u32> = g[..q].iter().chain(&r[p..p + a]).chain(&g[q + b..]).copied().collect();
-            let dr = replace_delta(&m, 0, &r, p, a, &g[q..q + b]);
-            let dg = replace_delta(&m, 1, &g, q, b, &r[p..p + a]);
+            let (sr, sg) = (Strings::at(&m, 0, &r, p), Strings::at(&m, 1, &g, q));
+            let dr = sr.replaced_by(&m, a, &sg, b, m.dist(sr.prev, sg.first));
+            let dg = sg.replaced_by(&m, b, &sr, a, m.dist(sg.prev, sr.first));
             prop_assert!((tour_cost(&m, 0, &r2) - tour_cost(&m, 0, &r) - dr).abs() < 1e-9);
             prop_assert!((tour_cost(&m, 1, &g2) - tour_cost(&m, 1, &g) - dg).abs() < 1e-9);
         }

@@ -23,6 +23,7 @@ use crate::plan::Plan;
 use crate::progress::control::RunControl;
 use crate::progress::{Phase, StopReason};
 use crate::tour::local::{Seeds, TourOpt};
+use crate::tour::memo::ExactMemo;
 
 /// A failed estimate within this fraction of the touched routes' length is still re-optimised
 /// and re-judged, since re-optimisation can only shorten it.
@@ -70,6 +71,9 @@ pub struct Fast<'a, M: Metric> {
     pub cands: &'a Candidates,
     pub agents: usize,
     pub opt: TourOpt,
+    /// Trial tours short enough to solve exactly are solved through this memo: a pass that
+    /// accepts little prices the same trials as the pass before (`tour::memo`).
+    pub(super) exact: ExactMemo<'a, M>,
     pub(super) trial_from: Vec<u32>,
     pub(super) trial_to: Vec<u32>,
     targets: Vec<u32>,
@@ -90,6 +94,7 @@ impl<'a, M: Metric> Fast<'a, M> {
             cands,
             agents,
             opt: TourOpt::new(nodes),
+            exact: ExactMemo::new(m),
             trial_from: Vec::new(),
             trial_to: Vec::new(),
             targets: Vec::new(),
@@ -214,16 +219,16 @@ impl<'a, M: Metric> Fast<'a, M> {
         self.trial_to.extend_from_slice(&plan.tours[g]);
         self.trial_to.insert(q, t as u32);
         let seeds_from = [prev as u32, next as u32];
-        let c_from = self.opt.optimize_priced(
-            m,
+        let c_from = self.exact.optimize(
+            &mut self.opt,
             self.cands,
             r,
             &mut self.trial_from,
             Seeds::Only(&seeds_from),
             Some(cost_r),
         );
-        let c_to = self.opt.optimize_priced(
-            m,
+        let c_to = self.exact.optimize(
+            &mut self.opt,
             self.cands,
             g,
             &mut self.trial_to,

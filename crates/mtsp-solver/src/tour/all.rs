@@ -8,6 +8,7 @@ use crate::metric::neighbors::Candidates;
 use crate::metric::Metric;
 use crate::tour::local::{Seeds, TourOpt};
 use crate::tour::three_opt::ThreeOpt;
+use crate::tour::EXACT_MAX;
 
 /// How hard to work on each tour.
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -49,8 +50,12 @@ pub fn optimize_routes(
             |(quick, three), (tour, &g)| {
                 let cost = quick.optimize(m, cands, g, tour, Seeds::All);
                 match three {
-                    Some(three) => three.optimize(m, cands, g, tour),
-                    None => cost,
+                    // A tour short enough to have been solved exactly is optimal to within
+                    // rounding, far below the gain (`noise`) a 3-opt move must show: 3-opt
+                    // would return it unchanged, at the same cost, after a sweep that took
+                    // most of a polish of a thousand short routes.
+                    Some(three) if tour.len() > EXACT_MAX => three.optimize(m, cands, g, tour),
+                    _ => cost,
                 }
             },
         )

@@ -6,6 +6,7 @@
 
 pub mod all;
 pub mod local;
+pub mod memo;
 pub mod three_opt;
 mod work_queue;
 
