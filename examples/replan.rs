@@ -9,6 +9,13 @@
 //!
 //! In-process (the solver called directly): the quantities compared are the plans, and every
 //! run of a row is on the same box at the same moment.
+//!
+//! With `--iterations N` every solve is deterministic instead: one thread, the plan in
+//! operation from `--operating` iterations, the new problem solved with N and 10 N iterations
+//! in place of 1 s and 10 s, so rows can be compared across binaries and boxes.
+//! `--only lin318_5,rat783_3` picks Set I rows by file name, `--seeds 3` solves each for seeds
+//! 1 to 3 (the perturbation follows the seed; the plan in operation is seed 1's), and
+//! `--changes add` or `remove` applies only that half of the perturbation (the agents stay).
 
 use std::path::PathBuf;
 use std::time::Duration;
@@ -26,6 +33,33 @@ use mtsp_solver::{Solution, StopSignal, Task, TaskSpec};
 struct Cli {
     #[command(subcommand)]
     family: Family,
+    /// Fixed budgets: N and 10 N iterations on one thread instead of 1 s and 10 s.
+    #[arg(long, global = true)]
+    iterations: Option<u64>,
+    /// With `--iterations`: the iterations of the solve that makes the plan in operation.
+    #[arg(long, global = true, default_value_t = 200_000)]
+    operating: u64,
+    /// Which changes the new problem has.
+    #[arg(long, global = true, value_enum, default_value_t = Changed::Both)]
+    changes: Changed,
+}
+
+/// The perturbation: tasks removed and added and agents out, or one half of it.
+#[derive(Clone, Copy, PartialEq, clap::ValueEnum)]
+enum Changed {
+    Both,
+    /// 5% new tasks only.
+    Add,
+    /// 5% of the tasks removed only.
+    Remove,
+}
+
+/// How each solve of a row is bounded.
+#[derive(Clone, Copy)]
+struct Budgets {
+    iterations: Option<u64>,
+    operating: u64,
+    changes: Changed,
 }
 
 #[derive(Subcommand)]
@@ -39,16 +73,31 @@ enum Family {
         #[arg(long, default_value_t = 3)]
         seeds: u64,
     },
-    /// He & Hao Set I, every row of instances/bks_minmax.csv, seed 1.
+    /// He & Hao Set I, every row of instances/bks_minmax.csv (or those `--only` names), seeds 1 to
+    /// `--seeds`.
     Set1 {
         #[arg(long, default_value = "instances")]
         instances: PathBuf,
+        /// Only the rows whose instance file name contains one of these (comma-separated).
+        #[arg(long, value_delimiter = ',')]
+        only: Vec<String>,
+        #[arg(long, default_value_t = 1)]
+        seeds: u64,
     },
 }
 
 fn main() {
     let cli = Cli::parse();
-    println!("| case | start | cold @ 1 s | cold @ 10 s | warm @ 1 s | warm @ 10 s | moved: cold @ 10 s | moved: warm @ 1 s | moved: warm @ 10 s |");
+    let budgets = Budgets {
+        iterations: cli.iterations,
+        operating: cli.operating,
+        changes: cli.changes,
+    };
+    let (short, long) = match cli.iterations {
+        Some(n) => (format!("{n} it."), format!("{} it.", 10 * n)),
+        None => ("1 s".to_string(), "10 s".to_string()),
+    };
+    println!("| case | start | cold @ {short} | cold @ {long} | warm @ {short} | warm @ {long} | moved: cold @ {long} | moved: warm @ {short} | moved: warm @ {long} |");
     println!("|---|---|---|---|---|---|---|---|---|");
     match cli.family {
         Family::Uniform {
@@ -58,33 +107,58 @@ fn main() {
         } => {
             for seed in 1..=seeds {
                 let p = generate(Layout::Uniform, agents, tasks, 1000.0, seed);
-                row(&format!("uniform {agents}×{tasks} seed {seed}"), &p, seed);
+                let name = format!("uniform {agents}×{tasks} seed {seed}");
+                row(&name, &p, seed, budgets);
             }
         }
-        Family::Set1 { instances } => {
+        Family::Set1 {
+            instances,
+            only,
+            seeds,
+        } => {
             let csv = std::fs::read_to_string(instances.join("bks_minmax.csv"))
                 .expect("run from the repository's root or pass --instances");
             for line in csv.lines().filter(|l| l.starts_with("hehao_set1,")) {
                 let f: Vec<&str> = line.split(',').collect();
+                if !only.is_empty() && !only.iter().any(|o| f[2].contains(o.as_str())) {
+                    continue;
+                }
                 let m: usize = f[3].parse().expect("salesmen");
                 let (p, _) = mtsp::cli::load(&instances.join(f[2]), Some(m)).expect("an instance");
-                row(&format!("{} m={m}", f[1]), &p, 1);
+                for seed in 1..=seeds {
+                    let name = match seeds {
+                        1 => format!("{} m={m}", f[1]),
+                        _ => format!("{} m={m} seed {seed}", f[1]),
+                    };
+                    row(&name, &p, seed, budgets);
+                }
             }
         }
     }
 }
 
-/// Solves `p` for 10 s (the plan in operation), perturbs it, and prints one table row.
-fn row(name: &str, p: &Problem, seed: u64) {
-    let operating = run(p, 10, seed);
-    let (next, start) = perturb(p, &operating, seed);
+/// Solves `p` for 10 s (the plan in operation; with `--iterations`, for `--operating`
+/// iterations), perturbs it, and prints one table row.
+fn row(name: &str, p: &Problem, seed: u64, budgets: Budgets) {
+    let solve_for = |p: &Problem, tenfold: bool, seed: u64| {
+        let times = if tenfold { 10 } else { 1 };
+        match budgets.iterations {
+            Some(n) => run(p, Budget::Iterations(n * times), seed),
+            None => run(p, Budget::Seconds(times), seed),
+        }
+    };
+    let operating = match budgets.iterations {
+        Some(_) => run(p, Budget::Iterations(budgets.operating), 1),
+        None => solve_for(p, true, seed),
+    };
+    let (next, start) = perturb(p, &operating, seed, budgets.changes);
     let warm = next
         .warm_started(start.clone())
         .expect("the plan in operation fits the new problem");
-    let cold1 = run(&next, 1, seed);
-    let cold10 = run(&next, 10, seed);
-    let warm1 = run(&warm, 1, seed);
-    let warm10 = run(&warm, 10, seed);
+    let cold1 = solve_for(&next, false, seed);
+    let cold10 = solve_for(&next, true, seed);
+    let warm1 = solve_for(&warm, false, seed);
+    let warm10 = solve_for(&warm, true, seed);
     let kept: usize = start.iter().map(Vec::len).sum();
     let moved = |s: &Solution| {
         let c = Changes::between(&start, &s.routes, next.tasks().len());
@@ -105,11 +179,25 @@ fn row(name: &str, p: &Problem, seed: u64) {
     );
 }
 
-fn run(p: &Problem, seconds: u64, seed: u64) -> Solution {
-    let options = Options {
-        seed,
-        time_limit: Some(Duration::from_secs(seconds)),
-        ..Options::default()
+/// What bounds one solve: a time limit on every thread, or iterations on one.
+enum Budget {
+    Seconds(u64),
+    Iterations(u64),
+}
+
+fn run(p: &Problem, budget: Budget, seed: u64) -> Solution {
+    let options = match budget {
+        Budget::Seconds(s) => Options {
+            seed,
+            time_limit: Some(Duration::from_secs(s)),
+            ..Options::default()
+        },
+        Budget::Iterations(i) => Options {
+            seed,
+            iterations: Some(i),
+            threads: Some(1),
+            ..Options::default()
+        },
     };
     let s = solve(p, &options, &mut Silent, &StopSignal::new());
     let faults = check(p, &s);
@@ -119,15 +207,24 @@ fn run(p: &Problem, seconds: u64, seed: u64) -> Solution {
 
 /// The problem after the changes, and the plan in operation in its task numbering: 5% of the
 /// tasks removed, 5% new ones (uniform in the tasks' bounding box) appended, 2% of the agents
-/// (rounded; none below 25 agents) out.
-fn perturb(p: &Problem, operating: &Solution, seed: u64) -> (Problem, Vec<Vec<usize>>) {
+/// (rounded; none below 25 agents) out; with `Changed::Add` or `Remove`, only that.
+fn perturb(
+    p: &Problem,
+    operating: &Solution,
+    seed: u64,
+    changes: Changed,
+) -> (Problem, Vec<Vec<usize>>) {
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x7e91a);
     let (k, n) = (p.agents().len(), p.tasks().len());
-    let share = |of: usize, pct: f64| (of as f64 * pct).round() as usize;
+    // The share `pct` of `of`, rounded, when `applied`.
+    let share = |applied: bool, of: usize, pct: f64| match applied {
+        true => (of as f64 * pct).round() as usize,
+        false => 0,
+    };
     let mut order: Vec<usize> = (0..n).collect();
     order.shuffle(&mut rng);
     let mut removed = vec![false; n];
-    for &t in order.iter().take(share(n, 0.05)) {
+    for &t in order.iter().take(share(changes != Changed::Add, n, 0.05)) {
         removed[t] = true;
     }
     let mut index = vec![usize::MAX; n];
@@ -145,7 +242,7 @@ fn perturb(p: &Problem, operating: &Solution, seed: u64) -> (Problem, Vec<Vec<us
             )
         },
     );
-    for i in 0..share(n, 0.05) {
+    for i in 0..share(changes != Changed::Remove, n, 0.05) {
         let location = [
             lo[0] + rng.random::<f64>() * (hi[0] - lo[0]),
             lo[1] + rng.random::<f64>() * (hi[1] - lo[1]),
@@ -158,7 +255,7 @@ fn perturb(p: &Problem, operating: &Solution, seed: u64) -> (Problem, Vec<Vec<us
     let mut agents: Vec<usize> = (0..k).collect();
     agents.shuffle(&mut rng);
     let mut specs = vec![AgentSpec::default(); k];
-    for &g in agents.iter().take(share(k, 0.02)) {
+    for &g in agents.iter().take(share(changes == Changed::Both, k, 0.02)) {
         specs[g].available = false;
     }
     let m = tasks.len();
