@@ -54,12 +54,45 @@ enum Changed {
     Remove,
 }
 
-/// How each solve of a row is bounded.
+/// How each solve of a row is bounded, and which changes the new problem has.
 #[derive(Clone, Copy)]
 struct Budgets {
     iterations: Option<u64>,
     operating: u64,
     changes: Changed,
+}
+
+impl Budgets {
+    /// A solve of the new problem: 1 s or 10 s on every thread, or N or 10 N iterations on one.
+    fn options(&self, tenfold: bool, seed: u64) -> Options {
+        let times = if tenfold { 10 } else { 1 };
+        match self.iterations {
+            Some(n) => fixed(n * times, seed),
+            None => Options {
+                seed,
+                time_limit: Some(Duration::from_secs(times)),
+                ..Options::default()
+            },
+        }
+    }
+
+    /// The solve that makes the plan in operation: 10 s, or `--operating` iterations, seed 1.
+    fn operation(&self, seed: u64) -> Options {
+        match self.iterations {
+            Some(_) => fixed(self.operating, 1),
+            None => self.options(true, seed),
+        }
+    }
+}
+
+/// `iterations` on one thread: the same plan on any box.
+fn fixed(iterations: u64, seed: u64) -> Options {
+    Options {
+        seed,
+        iterations: Some(iterations),
+        threads: Some(1),
+        ..Options::default()
+    }
 }
 
 #[derive(Subcommand)]
@@ -140,25 +173,15 @@ fn main() {
 /// Solves `p` for 10 s (the plan in operation; with `--iterations`, for `--operating`
 /// iterations), perturbs it, and prints one table row.
 fn row(name: &str, p: &Problem, seed: u64, budgets: Budgets) {
-    let solve_for = |p: &Problem, tenfold: bool, seed: u64| {
-        let times = if tenfold { 10 } else { 1 };
-        match budgets.iterations {
-            Some(n) => run(p, Budget::Iterations(n * times), seed),
-            None => run(p, Budget::Seconds(times), seed),
-        }
-    };
-    let operating = match budgets.iterations {
-        Some(_) => run(p, Budget::Iterations(budgets.operating), 1),
-        None => solve_for(p, true, seed),
-    };
+    let operating = run(p, &budgets.operation(seed));
     let (next, start) = perturb(p, &operating, seed, budgets.changes);
     let warm = next
         .warm_started(start.clone())
         .expect("the plan in operation fits the new problem");
-    let cold1 = solve_for(&next, false, seed);
-    let cold10 = solve_for(&next, true, seed);
-    let warm1 = solve_for(&warm, false, seed);
-    let warm10 = solve_for(&warm, true, seed);
+    let cold1 = run(&next, &budgets.options(false, seed));
+    let cold10 = run(&next, &budgets.options(true, seed));
+    let warm1 = run(&warm, &budgets.options(false, seed));
+    let warm10 = run(&warm, &budgets.options(true, seed));
     let kept: usize = start.iter().map(Vec::len).sum();
     let moved = |s: &Solution| {
         let c = Changes::between(&start, &s.routes, next.tasks().len());
@@ -179,27 +202,8 @@ fn row(name: &str, p: &Problem, seed: u64, budgets: Budgets) {
     );
 }
 
-/// What bounds one solve: a time limit on every thread, or iterations on one.
-enum Budget {
-    Seconds(u64),
-    Iterations(u64),
-}
-
-fn run(p: &Problem, budget: Budget, seed: u64) -> Solution {
-    let options = match budget {
-        Budget::Seconds(s) => Options {
-            seed,
-            time_limit: Some(Duration::from_secs(s)),
-            ..Options::default()
-        },
-        Budget::Iterations(i) => Options {
-            seed,
-            iterations: Some(i),
-            threads: Some(1),
-            ..Options::default()
-        },
-    };
-    let s = solve(p, &options, &mut Silent, &StopSignal::new());
+fn run(p: &Problem, options: &Options) -> Solution {
+    let s = solve(p, options, &mut Silent, &StopSignal::new());
     let faults = check(p, &s);
     assert!(faults.is_empty(), "an invalid plan: {faults:?}");
     s
@@ -217,9 +221,12 @@ fn perturb(
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x7e91a);
     let (k, n) = (p.agents().len(), p.tasks().len());
     // The share `pct` of `of`, rounded, when `applied`.
-    let share = |applied: bool, of: usize, pct: f64| match applied {
-        true => (of as f64 * pct).round() as usize,
-        false => 0,
+    let share = |applied: bool, of: usize, pct: f64| {
+        if applied {
+            (of as f64 * pct).round() as usize
+        } else {
+            0
+        }
     };
     let mut order: Vec<usize> = (0..n).collect();
     order.shuffle(&mut rng);
