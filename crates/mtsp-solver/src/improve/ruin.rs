@@ -8,11 +8,22 @@ use rand_chacha::ChaCha8Rng;
 use super::Worker;
 use crate::metric::Metric;
 
-/// Largest string one route gives up.
+/// Largest string one route gives up, on routes of up to `LONG_ROUTE` tasks.
 const MAX_STRING: usize = 10;
 
-/// Average number of tasks removed per ruin.
+/// Average number of tasks removed per ruin, on routes of up to `LONG_ROUTE` tasks.
 const AVERAGE_REMOVED: f64 = 10.0;
+
+/// Past this mean route length, strings and ruins grow with the routes, up to `LONG_SCALE`
+/// times at twice this length. Where routes hold hundreds of tasks (He & Hao Set II's petals), a
+/// string of ten is too short to move the boundary between two neighbouring routes: at 30 s on
+/// one thread, twice the strings ended u2152 with 5 routes (430 tasks each) 2.8% lower and
+/// rl5915, fnl4461, pcb1173 with 391 to 1183 tasks per route 0.5% to 0.9% lower (means of three
+/// seeds), while three times ended no lower than twice, and twice on nrw1379 with 10 routes
+/// (138 tasks each) 1.1% higher. With this ramp the Set II mean gap at 60 s went from 2.03% to
+/// 1.55% (BENCHMARKS.md, "Longer strings on long routes").
+const LONG_ROUTE: f64 = 200.0;
+const LONG_SCALE: f64 = 2.0;
 
 /// The chance that a ruin seeded in a long route also takes a string from the route of each of
 /// the seed's candidate depots (separate depots only). A task far from every depot (a corner)
@@ -69,8 +80,9 @@ impl<M: Metric> Worker<'_, M> {
                 .count()
                 .max(1) as f64)
             .max(1.0);
-        let l_max = (MAX_STRING as f64).min(mean_len);
-        let max_strings = (4.0 * AVERAGE_REMOVED / (1.0 + l_max) - 1.0).max(1.0);
+        let scale = string_scale(mean_len);
+        let l_max = (scale * MAX_STRING as f64).min(mean_len);
+        let max_strings = (4.0 * scale * AVERAGE_REMOVED / (1.0 + l_max) - 1.0).max(1.0);
         let strings = rng.random_range(1.0..=max_strings).floor() as usize;
         let mut neighbours: Vec<u32> = vec![seed];
         if in_long && self.depot_ruin && rng.random_bool(DEPOT_RUIN) {
@@ -138,6 +150,12 @@ impl<M: Metric> Worker<'_, M> {
     }
 }
 
+/// How many times `MAX_STRING` and `AVERAGE_REMOVED` a ruin uses where routes hold `mean_len`
+/// tasks on average (`LONG_ROUTE`).
+fn string_scale(mean_len: f64) -> f64 {
+    (mean_len / LONG_ROUTE).clamp(1.0, LONG_SCALE)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -189,6 +207,48 @@ mod tests {
         // Alone above the target, the longest is the seed route.
         w.target = 17.0;
         assert_eq!(w.pick_long_route(&mut rng), 1);
+    }
+
+    #[test]
+    fn strings_grow_with_the_routes_past_the_long_route_length() {
+        assert_eq!(string_scale(1.0), 1.0);
+        assert_eq!(string_scale(LONG_ROUTE), 1.0);
+        assert_eq!(string_scale(1.5 * LONG_ROUTE), 1.5);
+        assert_eq!(string_scale(10.0 * LONG_ROUTE), LONG_SCALE);
+        // Two agents, each with a row of `per_route` tasks: the longest string any one route
+        // gives up over many ruins.
+        let longest = |per_route: usize| {
+            let k = 2;
+            let mut pts: Vec<[f64; 2]> = vec![[0.0, 0.0], [0.0, 1000.0]];
+            let mut tours = vec![Vec::new(); k];
+            for (g, tour) in tours.iter_mut().enumerate() {
+                for i in 0..per_route {
+                    tour.push(pts.len() as u32);
+                    pts.push([1.0 + i as f64, 1000.0 * g as f64]);
+                }
+            }
+            let m = Euclid::new(pts.clone());
+            let cands = Candidates::planar(&pts, k, 2, 8);
+            let plan = measured(&m, tours, pts.len());
+            let mut longest = 0;
+            for seed in 0..200 {
+                let mut w = Worker::new(&m, &cands, k, &plan, seed, false);
+                let mut rng = ChaCha8Rng::seed_from_u64(seed);
+                w.ruin(&mut rng);
+                for g in 0..k {
+                    let from_g = w
+                        .removed
+                        .iter()
+                        .filter(|&&t| plan.route_of[t as usize] == g as u32);
+                    longest = longest.max(from_g.count());
+                }
+            }
+            longest
+        };
+        assert_eq!(longest(100), MAX_STRING);
+        let long = longest(1000);
+        assert!(long > MAX_STRING, "{long}");
+        assert!(long <= (LONG_SCALE * MAX_STRING as f64) as usize, "{long}");
     }
 
     #[test]
