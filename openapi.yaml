@@ -1537,19 +1537,21 @@ components:
             service_factor (on a matrix, the cheapest way in plus out), where the triangle
             inequality holds per agent its start → end time, and when every task is servable
             (the spanning forest of the tasks rooted at the starts + Σ per task the least speed ×
-            service over its agents) / Σ speeds. Without fleet fields: the larger of MSF / k (the weight of a minimum spanning forest of the
-            tasks rooted at the depots, with each pair's cheaper direction on asymmetric
-            matrices, divided by the number of agents) and, where the triangle inequality holds
+            service over its agents) / Σ speeds. Without fleet fields: the larger of the spanning-forest bound (the least T such that,
+            over the agents whose cheapest round trip to a task is at most T, the weight of a
+            minimum spanning forest of the tasks rooted at their depots, with each pair's cheaper
+            direction on asymmetric matrices, plus each working agent's cheapest way home, shared
+            among them, is at most T; at least MSF / k) and, where the triangle inequality holds
             (Euclidean, geographic, exact obstacle paths), 2 × the distance from the farthest task
             to its nearest depot. Absent only when a stop came before the distances existed.
-          example: 4.47
+          example: 5.89
         gap:
           type: number
           description: >-
             (max_cost − lower_bound) / lower_bound: a certificate that no plan has a makespan
             below max_cost / (1 + gap). 0 means max_cost is optimal. Absent when there is no
             positive bound (every task on a depot, say).
-          example: 0.447
+          example: 0.098
         convergence:
           type: array
           items:
@@ -2082,7 +2084,7 @@ components:
           total_cost: 12.94
           moves_accepted: 0
           elapsed_ms: 1
-          gap: 0.447
+          gap: 0.098
         error: null
     CancelledJob:
       value:
@@ -2154,8 +2156,8 @@ components:
         moves_accepted: 0
         elapsed_ms: 1
         stop_reason: converged
-        lower_bound: 4.47
-        gap: 0.447
+        lower_bound: 5.89
+        gap: 0.098
         convergence:
           - phase: construct
             pass: 0
@@ -2163,7 +2165,7 @@ components:
             total_cost: 12.94
             moves_accepted: 0
             elapsed_ms: 0
-            gap: 0.447
+            gap: 0.098
     WarmStartedSolution:
       summary: The answer to WarmStartProblem (convergence shortened).
       value:
@@ -2185,8 +2187,8 @@ components:
         moves_accepted: 2
         elapsed_ms: 0
         stop_reason: converged
-        lower_bound: 4.47213595499958
-        gap: 0.3162277660168379
+        lower_bound: 5.8863495173726745
+        gap: 0.0
         convergence:
           - phase: polish
             pass: 2
@@ -2194,7 +2196,7 @@ components:
             total_cost: 11.772699034745349
             moves_accepted: 2
             elapsed_ms: 0
-            gap: 0.3162277660168379
+            gap: 0.0
         warm_start:
           max_cost: 24.371630891611243
           total_cost: 24.371630891611243

@@ -21,6 +21,28 @@
 //! matrices and grid-obstacle tables too. `MSF` is the minimum spanning forest of the tasks
 //! rooted at the depots, hence the name.
 //!
+//! # The dropped legs, and who can work at all
+//!
+//! MSF / k charges nothing for the legs home and lets every agent share the work, which is weak
+//! when depots lie far from the tasks (clustered tasks, depots spread out): an agent 10 from the
+//! nearest task cannot take a share of a makespan below 20, and any agent that does work pays
+//! its way home. So, with `out_g = min_t d(g, t)` and `back_g = min_t d(t, g)` (again no
+//! symmetry or triangle inequality needed):
+//!
+//! - a non-empty route of agent g costs at least `trip_g = out_g + back_g`, its first and last
+//!   legs; so if the optimal makespan is T, only agents with `trip_g ≤ T` (the set `A(T)`) work;
+//! - the dropped leg of route g costs at least `back_g`, and the paths of the agents that work
+//!   (a set U ⊆ A(T)) form a spanning tree of the tasks with U's depots merged, which weighs at
+//!   least `MSF(A(T))`, the forest rooted at A(T)'s depots only (more roots never weigh more);
+//! - so `T ≥ total / |U| ≥ (MSF(A(T)) + Σ_{g∈U} back_g) / |U|`, and since U is unknown,
+//!   `T ≥ F(T) = min over j of (MSF(A(T)) + the j smallest back_g in A(T)) / j`.
+//!
+//! F does not grow with T (A(T) only grows), so the bound is the least T with `T ≥ F(T)`: with
+//! the agents sorted by trip, the set is a prefix, and a binary search over the prefixes finds
+//! where the trips overtake F. When every agent's trip is within F(all agents) (depots among
+//! the tasks, the usual case) that is one forest, F(all) ≥ MSF / k, and nothing else is
+//! computed.
+//!
 //! # The round-trip bound (triangle inequality only)
 //!
 //! The task farthest from its nearest depot must be reached and left by some route; with the
@@ -35,6 +57,9 @@
 
 mod boruvka;
 
+use kiddo::{ImmutableKdTree, SquaredEuclidean};
+use rayon::prelude::*;
+
 use crate::metric::neighbors::Candidates;
 use crate::metric::Metric;
 
@@ -48,8 +73,9 @@ pub(crate) enum Points<'a> {
     Table,
 }
 
-/// The best proved bound on the makespan of any plan: MSF / k, and with `triangle` (the metric
-/// obeys the triangle inequality) the round-trip bound too.
+/// The best proved bound on the makespan of any plan: the spanning-forest bound over the agents
+/// that can work, and with `triangle` (the metric obeys the triangle inequality) the round-trip
+/// bound too.
 pub(crate) fn lower_bound(
     m: &impl Metric,
     points: Points,
@@ -58,13 +84,9 @@ pub(crate) fn lower_bound(
     n: usize,
     triangle: bool,
 ) -> f64 {
-    let msf = match points {
-        Points::Spatial(p) => boruvka::forest(p, k)
-            .iter()
-            .map(|&(u, v)| weight(m, u as usize, v as usize))
-            .sum(),
-        Points::Table => prim(m, k, n),
-    };
+    if n == 0 {
+        return 0.0;
+    }
     let round_trip = if triangle {
         (0..n)
             .map(|t| 2.0 * m.dist(cands.depots(t)[0] as usize, k + t))
@@ -72,7 +94,116 @@ pub(crate) fn lower_bound(
     } else {
         0.0
     };
-    (msf / k as f64).max(round_trip)
+    forest_bound(m, &points, k, n).max(round_trip)
+}
+
+/// The spanning-forest bound with the agents' ends (see the module's doc): the least T that the
+/// agents able to work within T can reach.
+fn forest_bound(m: &impl Metric, points: &Points, k: usize, n: usize) -> f64 {
+    let ends = Ends::new(m, points, k, n);
+    // The agents by their cheapest round trip: those able to work within T are a prefix.
+    let mut order: Vec<usize> = (0..k).collect();
+    order.sort_by(|&a, &b| ends.trip(a).total_cmp(&ends.trip(b)).then(a.cmp(&b)));
+    let trip = |i: usize| ends.trip(order[i]);
+    // F_i: the bound on the makespan if exactly the agents `order[..=i]` may work.
+    let share = |i: usize| {
+        let usable = &order[..=i];
+        let forest = match points {
+            Points::Spatial(p) => spatial_forest(m, p, usable, k),
+            Points::Table => prim_over(m, usable, k, n),
+        };
+        let mut backs: Vec<f64> = usable.iter().map(|&g| ends.back[g]).collect();
+        backs.sort_by(f64::total_cmp);
+        let mut work = forest;
+        let mut best = f64::INFINITY;
+        for (j, b) in backs.iter().enumerate() {
+            work += b;
+            best = best.min(work / (j + 1) as f64);
+        }
+        best
+    };
+    let last = k - 1;
+    let everyone = share(last);
+    if trip(last) <= everyone {
+        return everyone;
+    }
+    // The least i whose trip reaches F_i: the trips grow with i and F_i does not. Every agent
+    // whose trip is at most F(all) ≤ F_i falls short of it, so the search starts past them.
+    let mut lo = order.partition_point(|&g| ends.trip(g) <= everyone);
+    let mut hi = last;
+    while lo < hi {
+        let mid = (lo + hi) / 2;
+        if trip(mid) >= share(mid) {
+            hi = mid;
+        } else {
+            lo = mid + 1;
+        }
+    }
+    if lo == 0 {
+        trip(0)
+    } else {
+        trip(lo).min(share(lo - 1))
+    }
+}
+
+/// Each agent's cheapest ways out of and back into its depot: `out[g]` = min over tasks of
+/// d(g, t), `back[g]` = min over tasks of d(t, g).
+struct Ends {
+    out: Vec<f64>,
+    back: Vec<f64>,
+}
+
+impl Ends {
+    fn new(m: &impl Metric, points: &Points, k: usize, n: usize) -> Ends {
+        let (out, back) = match points {
+            // Straight-line order is the metric's order and the metric is symmetric: the
+            // nearest task by the k-d tree is the nearest both ways.
+            Points::Spatial(p) => {
+                let tree: ImmutableKdTree<f64, 3> = ImmutableKdTree::new_from_slice(&p[k..]);
+                let near: Vec<f64> = (0..k)
+                    .into_par_iter()
+                    .map(|g| {
+                        let t = tree.nearest_one::<SquaredEuclidean>(&p[g]).item as usize;
+                        m.dist(g, k + t).min(m.dist(k + t, g))
+                    })
+                    .collect();
+                (near.clone(), near)
+            }
+            Points::Table => (0..k)
+                .map(|g| {
+                    let min =
+                        |f: &dyn Fn(usize) -> f64| (0..n).map(f).fold(f64::INFINITY, f64::min);
+                    (min(&|t| m.dist(g, k + t)), min(&|t| m.dist(k + t, g)))
+                })
+                .unzip(),
+        };
+        Ends { out, back }
+    }
+
+    /// The least any non-empty route of agent `g` costs: out to some task, back from some task.
+    fn trip(&self, g: usize) -> f64 {
+        self.out[g] + self.back[g]
+    }
+}
+
+/// The forest's weight over the tasks and the depots of `usable` merged, from coordinates.
+fn spatial_forest(m: &impl Metric, p: &[[f64; 3]], usable: &[usize], k: usize) -> f64 {
+    let node = |i: usize| {
+        if i < usable.len() {
+            usable[i]
+        } else {
+            k + i - usable.len()
+        }
+    };
+    let nodes: Vec<[f64; 3]> = usable
+        .iter()
+        .map(|&g| p[g])
+        .chain(p[k..].iter().copied())
+        .collect();
+    boruvka::forest(&nodes, usable.len())
+        .iter()
+        .map(|&(u, v)| weight(m, node(u as usize), node(v as usize)))
+        .sum()
 }
 
 /// The symmetrised weight of edge `{u, v}`.
@@ -84,10 +215,16 @@ fn weight(m: &impl Metric, u: usize, v: usize) -> f64 {
 /// The weight of the minimum spanning tree of the tasks and one node merging all `k` depots,
 /// by Prim's algorithm on the metric: O(n · (n + k)).
 pub(crate) fn prim(m: &impl Metric, k: usize, n: usize) -> f64 {
+    prim_over(m, &(0..k).collect::<Vec<_>>(), k, n)
+}
+
+/// The same with only the depots of `usable` merged into the root.
+fn prim_over(m: &impl Metric, usable: &[usize], k: usize, n: usize) -> f64 {
     let mut key: Vec<f64> = (0..n)
         .map(|t| {
-            (0..k)
-                .map(|a| weight(m, a, k + t))
+            usable
+                .iter()
+                .map(|&a| weight(m, a, k + t))
                 .fold(f64::INFINITY, f64::min)
         })
         .collect();
@@ -247,13 +384,19 @@ mod tests {
     fn the_bound_never_exceeds_the_optimum_of_tiny_problems() {
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         let mut tight = 0;
-        for case in 0..120 {
+        for case in 0..160 {
             let k = rng.random_range(1..4);
             let n = rng.random_range(1..7);
-            let (lb, opt) = match case % 3 {
-                0 => {
+            let (lb, opt) = match case % 4 {
+                0 | 3 => {
+                    // Every fourth case has its depots spread far around tasks in one corner,
+                    // so that some agents cannot work within the optimum.
+                    let far = case % 4 == 3;
                     let pts: Vec<[f64; 2]> = (0..k + n)
-                        .map(|_| [rng.random_range(0.0..10.0), rng.random_range(0.0..10.0)])
+                        .map(|i| {
+                            let side = if far && i < k { 40.0 } else { 10.0 };
+                            [rng.random_range(0.0..side), rng.random_range(0.0..side)]
+                        })
                         .collect();
                     let m = Euclid::new(pts.clone());
                     (
@@ -300,9 +443,38 @@ mod tests {
     }
 
     #[test]
-    fn msf_over_k_beats_the_round_trip_bound_when_routes_are_long() {
+    fn agents_too_far_to_work_take_no_share_and_every_route_pays_its_way_home() {
+        // Agent 0 sits among 200 tasks on a unit circle around (0, 0); agents 1 and 2 are 50
+        // away. Their round trips (≥ 98) exceed what agent 0 alone needs (about 2π + 2), so the
+        // optimum is agent 0 serving everything, and the bound must charge it all the forest
+        // and its way home, where MSF / 3 shares it by three.
+        let mut pts = vec![[0.0, 0.0], [50.0, 0.0], [0.0, -50.0]];
+        pts.extend((0..200).map(|i| {
+            let a = i as f64 / 200.0 * std::f64::consts::TAU;
+            [a.cos(), a.sin()]
+        }));
+        let (k, n) = (3, 200);
+        let m = Euclid::new(pts.clone());
+        let spatial = plane(&pts);
+        let msf = forest_weight(&m, &spatial, k);
+        let lb = bound_on(&m, Some(&spatial), k, n, true);
+        assert!(lb >= msf + 1.0 - 1e-9, "bound {lb}, forest {msf}");
+        // One tour around the circle, with the spokes out and back, is a plan: the bound is
+        // below it.
+        let ring: f64 = (0..n).map(|i| m.dist(k + i, k + (i + 1) % n)).sum::<f64>()
+            - m.dist(k + n - 1, k)
+            + 2.0;
+        assert!(lb <= ring, "bound {lb}, a plan {ring}");
+        // The table path (Prim, and the ends by scanning) finds the same bound.
+        let lb_table = bound_on(&m, None, k, n, true);
+        assert!(close(lb, lb_table), "{lb} against {lb_table}");
+    }
+
+    #[test]
+    fn the_forest_bound_beats_the_round_trip_bound_when_routes_are_long() {
         // One depot at the centre of a circle of 400 tasks: the round trip bound is 2, while
-        // the forest is one spoke (1) and nearly the whole circumference.
+        // the forest is one spoke (1) and nearly the whole circumference, and the way home is
+        // another spoke: the bound is nearly the optimal tour.
         let mut pts = vec![[0.0, 0.0]];
         pts.extend((0..400).map(|i| {
             let a = i as f64 / 400.0 * std::f64::consts::TAU;
@@ -310,8 +482,10 @@ mod tests {
         }));
         let m = Euclid::new(pts.clone());
         let lb = bound_on(&m, Some(&plane(&pts)), 1, 400, true);
-        // The forest: the depot to the circle (1), then nearly the whole circumference.
-        assert!(lb > 6.0, "{lb}");
-        assert!(lb < 1.0 + std::f64::consts::TAU);
+        let chords: f64 = (1..400).map(|i| m.dist(i, i + 1)).sum();
+        let plan = 1.0 + chords + 1.0;
+        // That plan is optimal and the bound meets it, up to rounding.
+        assert!(lb > 0.999 * plan, "bound {lb}, a plan {plan}");
+        assert!(lb <= plan * (1.0 + 1e-12), "bound {lb}, a plan {plan}");
     }
 }
