@@ -651,7 +651,17 @@ impl<'a, M: Metric> Anneal<'a, M> {
         if at_bound && epoch - self.last_gain >= STALL_EPOCHS_AT_BOUND {
             return Some(StopReason::LowerBound);
         }
-        if epoch - self.last_gain >= STALL_EPOCHS.max(epoch / 2) {
+        // A later leg still behind the earlier legs' best has not reached its cold end, where
+        // legs find their bests: stalling there would cut off the leg that might win. A leg
+        // that has caught up (found the same plan again, as every leg of a small problem
+        // does) stalls the phase as one anneal would, and so does any leg once its deadline
+        // has passed (the first of two starts relies on that to end halfway; an iteration
+        // budget ends the phase by itself).
+        let behind = self
+            .earlier()
+            .is_some_and(|k| k.objective.better_than(&self.best_objective))
+            && deadline.is_none_or(|d| Instant::now() < d);
+        if !behind && epoch - self.last_gain >= STALL_EPOCHS.max(epoch / 2) {
             return Some(StopReason::Stalled);
         }
         if self.legs.is_none() && epoch == SYNC_EVERY {
@@ -952,6 +962,65 @@ mod tests {
         assert_eq!(phase.run(&mut watch, None), Some(StopReason::Stalled));
         assert!(phase.leg >= 1, "the stall came before a second leg");
         assert!(phase.iterations() < per_worker);
+    }
+
+    #[test]
+    fn a_leg_behind_an_earlier_legs_best_runs_on_past_the_stall_count() {
+        // An earlier leg's best that no leg can reach (objective 0): the legs running are
+        // always behind it, so they never stall the phase, which runs its whole budget. Without
+        // the rule it stalls after `STALL_EPOCHS`.
+        let (k, n) = (2, 4);
+        let (m, cands, plan) = partitioned(k, n, 4);
+        let stop = StopSignal::new();
+        let mut silent = Silent;
+        let mut watch = RunControl::new(None, None, &mut silent, &stop);
+        let per_worker = (u64::from(STALL_EPOCHS) + 100) * EPOCH;
+        let budget = iterations(&stop, 2 * per_worker, 1);
+        let mut phase = Anneal::new(&m, &cands, k, plan, 0, &budget, 0);
+        phase.kept = Some(Kept {
+            tours: phase.start.0.clone(),
+            costs: phase.start.1.clone(),
+            objective: Objective {
+                max: 0.0,
+                total: 0.0,
+            },
+            moves: 0,
+        });
+        assert_eq!(phase.run(&mut watch, None), Some(StopReason::Iterations));
+        assert_eq!(phase.iterations(), per_worker);
+    }
+
+    #[test]
+    fn a_leg_behind_still_stalls_once_its_deadline_has_passed() {
+        // The first of two starts gets a deadline of its own, halfway, and ends by stalling on
+        // the empty epochs after it: a leg behind must not keep it spinning past that. A stop
+        // after 20 s turns a spin into a failure rather than a hang.
+        let (k, n) = (2, 4);
+        let (m, cands, plan) = partitioned(k, n, 4);
+        let stop = StopSignal::new();
+        let guard = stop.clone();
+        std::thread::spawn(move || {
+            std::thread::sleep(Duration::from_secs(20));
+            guard.stop();
+        });
+        let mut silent = Silent;
+        let mut watch = RunControl::new(None, None, &mut silent, &stop);
+        let budget = Budget {
+            deadline: Some(Instant::now() + Duration::from_millis(100)),
+            iterations: None,
+            ..iterations(&stop, 1, 1)
+        };
+        let mut phase = Anneal::new(&m, &cands, k, plan, 0, &budget, 0);
+        phase.kept = Some(Kept {
+            tours: phase.start.0.clone(),
+            costs: phase.start.1.clone(),
+            objective: Objective {
+                max: 0.0,
+                total: 0.0,
+            },
+            moves: 0,
+        });
+        assert_eq!(phase.run(&mut watch, None), Some(StopReason::Stalled));
     }
 
     #[test]
