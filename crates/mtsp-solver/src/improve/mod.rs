@@ -964,6 +964,20 @@ mod tests {
         assert!(phase.iterations() < per_worker);
     }
 
+    /// Gives `phase` an earlier leg's best of objective 0, which no leg can reach: the legs
+    /// running are behind it for good.
+    fn keep_an_unreachable_best(phase: &mut Anneal<'_, Euclid>) {
+        phase.kept = Some(Kept {
+            tours: phase.start.0.clone(),
+            costs: phase.start.1.clone(),
+            objective: Objective {
+                max: 0.0,
+                total: 0.0,
+            },
+            moves: 0,
+        });
+    }
+
     #[test]
     fn a_leg_behind_an_earlier_legs_best_runs_on_past_the_stall_count() {
         // An earlier leg's best that no leg can reach (objective 0): the legs running are
@@ -977,15 +991,7 @@ mod tests {
         let per_worker = (u64::from(STALL_EPOCHS) + 100) * EPOCH;
         let budget = iterations(&stop, 2 * per_worker, 1);
         let mut phase = Anneal::new(&m, &cands, k, plan, 0, &budget, 0);
-        phase.kept = Some(Kept {
-            tours: phase.start.0.clone(),
-            costs: phase.start.1.clone(),
-            objective: Objective {
-                max: 0.0,
-                total: 0.0,
-            },
-            moves: 0,
-        });
+        keep_an_unreachable_best(&mut phase);
         assert_eq!(phase.run(&mut watch, None), Some(StopReason::Iterations));
         assert_eq!(phase.iterations(), per_worker);
     }
@@ -1011,15 +1017,7 @@ mod tests {
             ..iterations(&stop, 1, 1)
         };
         let mut phase = Anneal::new(&m, &cands, k, plan, 0, &budget, 0);
-        phase.kept = Some(Kept {
-            tours: phase.start.0.clone(),
-            costs: phase.start.1.clone(),
-            objective: Objective {
-                max: 0.0,
-                total: 0.0,
-            },
-            moves: 0,
-        });
+        keep_an_unreachable_best(&mut phase);
         assert_eq!(phase.run(&mut watch, None), Some(StopReason::Stalled));
     }
 
