@@ -1541,7 +1541,9 @@ components:
             over the agents whose cheapest round trip to a task is at most T, the weight of a
             minimum spanning forest of the tasks rooted at their depots, with each pair's cheaper
             direction on asymmetric matrices, plus each working agent's cheapest way home, shared
-            among them, is at most T; at least MSF / k) and, where the triangle inequality holds
+            among them, is at most T, and so is, for the same number j of working agents, the
+            sum of their cheapest round trips plus the minimum spanning tree of the tasks without
+            its j − 1 heaviest edges, shared among them; at least MSF / k) and, where the triangle inequality holds
             (Euclidean, geographic, exact obstacle paths), 2 × the distance from the farthest task
             to its nearest depot. Absent only when a stop came before the distances existed.
           example: 5.89

@@ -37,11 +37,30 @@
 //! - so `T ≥ total / |U| ≥ (MSF(A(T)) + Σ_{g∈U} back_g) / |U|`, and since U is unknown,
 //!   `T ≥ F(T) = min over j of (MSF(A(T)) + the j smallest back_g in A(T)) / j`.
 //!
-//! F does not grow with T (A(T) only grows), so the bound is the least T with `T ≥ F(T)`: with
+//! F does not grow with T (A(T) only grows, and so does the next section's term), so the bound is the least T with `T ≥ F(T)`: with
 //! the agents sorted by trip, the set is a prefix, and a binary search over the prefixes finds
 //! where the trips overtake F. When every agent's trip is within F(all agents) (depots among
 //! the tasks, the usual case) that is one forest, F(all) ≥ MSF / k, and nothing else is
 //! computed.
+//!
+//! # The inner paths, with every first and last leg paid
+//!
+//! The forest charges the legs out of the depots only as far as it must reach the tasks once,
+//! through whichever depot is nearest: when `j` agents start from depots spread around a cluster
+//! of tasks, it pays one way in, not `j`. Drop instead both the first and the last leg of every
+//! working route: what is left of route g is a path through its tasks (no edge at all for a
+//! single task), and those `j` paths are a spanning forest of the tasks alone with exactly `j`
+//! trees. The lightest such forest is the minimum spanning tree of the tasks without its `j − 1`
+//! heaviest edges (Kruskal stops `j − 1` edges early), written `P_j`. The dropped legs cost at
+//! least `trip_g` per route, so
+//!
+//! ```text
+//! T ≥ total / j ≥ (Σ_{g∈U} trip_g + P_j) / j,
+//! ```
+//!
+//! again with only `w ≤ d`. For each j both inequalities must hold at once, so F(T) above takes,
+//! for each j, the larger of the two (the sums over U bounded by the j smallest terms in A(T)),
+//! and then the least over j ≤ min(|A(T)|, n), since at most n routes can be non-empty.
 //!
 //! # The round-trip bound (triangle inequality only)
 //!
@@ -100,7 +119,10 @@ pub(crate) fn lower_bound(
 /// The spanning-forest bound with the agents' ends (see the module's doc): the least T that the
 /// agents able to work within T can reach.
 fn forest_bound(m: &impl Metric, points: &Points, k: usize, n: usize) -> f64 {
-    let ends = Ends::new(m, points, k, n);
+    let (ends, paths) = rayon::join(
+        || Ends::new(m, points, k, n),
+        || Paths::new(m, points, k, n),
+    );
     // The agents by their cheapest round trip: those able to work within T are a prefix.
     let mut order: Vec<usize> = (0..k).collect();
     order.sort_by(|&a, &b| ends.trip(a).total_cmp(&ends.trip(b)).then(a.cmp(&b)));
@@ -110,15 +132,18 @@ fn forest_bound(m: &impl Metric, points: &Points, k: usize, n: usize) -> f64 {
         let usable = &order[..=i];
         let forest = match points {
             Points::Spatial(p) => spatial_forest(m, p, usable, k),
-            Points::Table => prim_over(m, usable, k, n),
+            Points::Table => prim_over(m, usable, k, n).iter().sum(),
         };
         let mut backs: Vec<f64> = usable.iter().map(|&g| ends.back[g]).collect();
         backs.sort_by(f64::total_cmp);
-        let mut work = forest;
+        let (mut rooted, mut trips) = (forest, 0.0);
         let mut best = f64::INFINITY;
-        for (j, b) in backs.iter().enumerate() {
-            work += b;
-            best = best.min(work / (j + 1) as f64);
+        // `usable` is sorted by trip, so its first j agents have the j smallest trips.
+        for (j, (b, &g)) in backs.iter().zip(usable).take(n).enumerate() {
+            rooted += b;
+            trips += ends.trip(g);
+            let working = (j + 1) as f64;
+            best = best.min((rooted / working).max((trips + paths.forest(j + 1)) / working));
         }
         best
     };
@@ -186,6 +211,38 @@ impl Ends {
     }
 }
 
+/// The minimum spanning tree of the tasks alone, by its edges from the lightest: what is left of
+/// it after cutting the heaviest edges is the lightest forest with that many trees.
+struct Paths {
+    /// `lightest[r]`: the weight of the tree's `r` lightest edges.
+    lightest: Vec<f64>,
+}
+
+impl Paths {
+    fn new(m: &impl Metric, points: &Points, k: usize, n: usize) -> Paths {
+        let mut edges: Vec<f64> = match points {
+            Points::Spatial(p) => boruvka::forest(&p[k..], 0)
+                .iter()
+                .map(|&(u, v)| weight(m, k + u as usize, k + v as usize))
+                .collect(),
+            Points::Table => prim_over(m, &[], k, n),
+        };
+        edges.sort_by(f64::total_cmp);
+        let mut lightest = Vec::with_capacity(edges.len() + 1);
+        lightest.push(0.0);
+        for w in edges {
+            lightest.push(lightest[lightest.len() - 1] + w);
+        }
+        Paths { lightest }
+    }
+
+    /// `P_j`: the weight of the lightest spanning forest of the tasks with `j ≥ 1` trees.
+    fn forest(&self, j: usize) -> f64 {
+        let edges = self.lightest.len() - 1;
+        self.lightest[edges - (j - 1).min(edges)]
+    }
+}
+
 /// The forest's weight over the tasks and the depots of `usable` merged, from coordinates.
 fn spatial_forest(m: &impl Metric, p: &[[f64; 3]], usable: &[usize], k: usize) -> f64 {
     let node = |i: usize| {
@@ -215,11 +272,12 @@ fn weight(m: &impl Metric, u: usize, v: usize) -> f64 {
 /// The weight of the minimum spanning tree of the tasks and one node merging all `k` depots,
 /// by Prim's algorithm on the metric: O(n · (n + k)).
 pub(crate) fn prim(m: &impl Metric, k: usize, n: usize) -> f64 {
-    prim_over(m, &(0..k).collect::<Vec<_>>(), k, n)
+    prim_over(m, &(0..k).collect::<Vec<_>>(), k, n).iter().sum()
 }
 
-/// The same with only the depots of `usable` merged into the root.
-fn prim_over(m: &impl Metric, usable: &[usize], k: usize, n: usize) -> f64 {
+/// The edges' weights of the same tree with only the depots of `usable` merged into the root:
+/// `n` edges, or with no depot at all the `n − 1` of the tasks' own tree.
+fn prim_over(m: &impl Metric, usable: &[usize], k: usize, n: usize) -> Vec<f64> {
     let mut key: Vec<f64> = (0..n)
         .map(|t| {
             usable
@@ -229,8 +287,8 @@ fn prim_over(m: &impl Metric, usable: &[usize], k: usize, n: usize) -> f64 {
         })
         .collect();
     let mut done = vec![false; n];
-    let mut total = 0.0;
-    for _ in 0..n {
+    let mut edges = Vec::with_capacity(n);
+    for step in 0..n {
         let (t, w) = key.iter().enumerate().filter(|&(t, _)| !done[t]).fold(
             (usize::MAX, f64::INFINITY),
             |best, (t, &w)| {
@@ -242,14 +300,17 @@ fn prim_over(m: &impl Metric, usable: &[usize], k: usize, n: usize) -> f64 {
             },
         );
         done[t] = true;
-        total += w;
+        // With no depot to root it, the tree starts at the first task, which no edge reaches.
+        if step > 0 || !usable.is_empty() {
+            edges.push(w);
+        }
         for u in 0..n {
             if !done[u] {
                 key[u] = key[u].min(weight(m, k + t, k + u));
             }
         }
     }
-    total
+    edges
 }
 
 #[cfg(test)]
@@ -466,6 +527,48 @@ mod tests {
             + 2.0;
         assert!(lb <= ring, "bound {lb}, a plan {ring}");
         // The table path (Prim, and the ends by scanning) finds the same bound.
+        let lb_table = bound_on(&m, None, k, n, true);
+        assert!(close(lb, lb_table), "{lb} against {lb_table}");
+    }
+
+    #[test]
+    fn every_working_agent_pays_its_way_in_as_well_as_its_way_home() {
+        // Four depots at the corners of a 100 × 100 square, 400 tasks on a circle of radius 10
+        // at its centre: the forest reaches the circle once, but every agent that works must
+        // cross the 60 to it and back, so the bound must exceed the round trip by what the
+        // circle adds to each agent's share.
+        let mut pts = vec![[0.0, 0.0], [100.0, 0.0], [0.0, 100.0], [100.0, 100.0]];
+        let (k, n) = (4, 400);
+        pts.extend((0..n).map(|i| {
+            let a = i as f64 / n as f64 * std::f64::consts::TAU;
+            [50.0 + 10.0 * a.cos(), 50.0 + 10.0 * a.sin()]
+        }));
+        let m = Euclid::new(pts.clone());
+        let spatial = plane(&pts);
+        let lb = bound_on(&m, Some(&spatial), k, n, true);
+        let round_trip = 2.0 * (50.0 * 2f64.sqrt() - 10.0);
+        assert!(
+            lb >= 1.12 * round_trip,
+            "bound {lb}, round trip {round_trip}"
+        );
+        // A plan: each corner serves its quarter of the circle, around the arc.
+        let plan = (0..k)
+            .map(|g| {
+                let arc: Vec<usize> = (0..n)
+                    .map(|t| k + t)
+                    .filter(|&v| (0..k).all(|h| m.dist(g, v) <= m.dist(h, v)))
+                    .collect();
+                // The arc may wrap past task 0: start after its widest gap.
+                let cut = (0..arc.len())
+                    .max_by_key(|&i| (arc[(i + 1) % arc.len()] + n - arc[i]) % n)
+                    .map_or(0, |i| (i + 1) % arc.len());
+                let route: Vec<usize> = arc[cut..].iter().chain(&arc[..cut]).copied().collect();
+                m.dist(g, route[0])
+                    + route.windows(2).map(|w| m.dist(w[0], w[1])).sum::<f64>()
+                    + m.dist(route[route.len() - 1], g)
+            })
+            .fold(0.0, f64::max);
+        assert!(lb <= plan, "bound {lb}, a plan {plan}");
         let lb_table = bound_on(&m, None, k, n, true);
         assert!(close(lb, lb_table), "{lb} against {lb_table}");
     }
