@@ -37,9 +37,9 @@
 //! - so `T ≥ total / |U| ≥ (MSF(A(T)) + Σ_{g∈U} back_g) / |U|`, and since U is unknown,
 //!   `T ≥ F(T) = min over j of (MSF(A(T)) + the j smallest back_g in A(T)) / j`.
 //!
-//! F does not grow with T (A(T) only grows, and so does the next section's term), so the bound is the least T with `T ≥ F(T)`: with
-//! the agents sorted by trip, the set is a prefix, and a binary search over the prefixes finds
-//! where the trips overtake F. When every agent's trip is within F(all agents) (depots among
+//! F does not grow with T (A(T) only grows, and so does the next section's term), so the bound
+//! is the least T with `T ≥ F(T)`: with the agents sorted by trip, the set is a prefix, and a
+//! binary search over the prefixes finds where the trips overtake F. When every agent's trip is within F(all agents) (depots among
 //! the tasks, the usual case) that is one forest, F(all) ≥ MSF / k, and nothing else is
 //! computed.
 //!
@@ -65,8 +65,10 @@
 //! # The round-trip bound (triangle inequality only)
 //!
 //! The task farthest from its nearest depot must be reached and left by some route; with the
-//! triangle inequality that route costs at least `2 ×` that distance. The bound is the larger of
-//! the two where both hold.
+//! triangle inequality that route costs at least `2 ×` that distance. On the plane and the
+//! sphere the same argument applied to clusters of tasks rather than one (`regions`) charges
+//! every agent that serves a cluster its crossing both ways. The bound is the largest of those
+//! that hold.
 //!
 //! # Computation
 //!
@@ -75,6 +77,7 @@
 //! (caller matrices, obstacle paths) use Prim's O(N²) on the table itself, whose size is capped.
 
 mod boruvka;
+mod regions;
 
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use rayon::prelude::*;
@@ -94,7 +97,7 @@ pub(crate) enum Points<'a> {
 
 /// The best proved bound on the makespan of any plan: the spanning-forest bound over the agents
 /// that can work, and with `triangle` (the metric obeys the triangle inequality) the round-trip
-/// bound too.
+/// bound and, from coordinates, the region bound too.
 pub(crate) fn lower_bound(
     m: &impl Metric,
     points: Points,
@@ -113,16 +116,29 @@ pub(crate) fn lower_bound(
     } else {
         0.0
     };
-    forest_bound(m, &points, k, n).max(round_trip)
+    let (ends, paths) = rayon::join(
+        || Ends::new(m, &points, k, n),
+        || Paths::new(m, &points, k, n),
+    );
+    let regions = match points {
+        Points::Spatial(p) if triangle => regions::bound(m, p, k, &paths.tree),
+        _ => 0.0,
+    };
+    forest_bound(m, &points, &ends, &paths, k, n)
+        .max(regions)
+        .max(round_trip)
 }
 
 /// The spanning-forest bound with the agents' ends (see the module's doc): the least T that the
 /// agents able to work within T can reach.
-fn forest_bound(m: &impl Metric, points: &Points, k: usize, n: usize) -> f64 {
-    let (ends, paths) = rayon::join(
-        || Ends::new(m, points, k, n),
-        || Paths::new(m, points, k, n),
-    );
+fn forest_bound(
+    m: &impl Metric,
+    points: &Points,
+    ends: &Ends,
+    paths: &Paths,
+    k: usize,
+    n: usize,
+) -> f64 {
     // The agents by their cheapest round trip: those able to work within T are a prefix.
     let mut order: Vec<usize> = (0..k).collect();
     order.sort_by(|&a, &b| ends.trip(a).total_cmp(&ends.trip(b)).then(a.cmp(&b)));
@@ -216,24 +232,31 @@ impl Ends {
 struct Paths {
     /// `lightest[r]`: the weight of the tree's `r` lightest edges.
     lightest: Vec<f64>,
+    /// From coordinates, the tree's edges themselves, lightest first, as (task, task, weight)
+    /// with tasks numbered from 0; empty on tables.
+    tree: Vec<(u32, u32, f64)>,
 }
 
 impl Paths {
     fn new(m: &impl Metric, points: &Points, k: usize, n: usize) -> Paths {
-        let mut edges: Vec<f64> = match points {
-            Points::Spatial(p) => boruvka::forest(&p[k..], 0)
-                .iter()
-                .map(|&(u, v)| weight(m, k + u as usize, k + v as usize))
-                .collect(),
-            Points::Table => prim_over(m, &[], k, n),
+        let (mut weights, mut tree) = match points {
+            Points::Spatial(p) => {
+                let tree: Vec<(u32, u32, f64)> = boruvka::forest(&p[k..], 0)
+                    .iter()
+                    .map(|&(u, v)| (u, v, weight(m, k + u as usize, k + v as usize)))
+                    .collect();
+                (tree.iter().map(|e| e.2).collect(), tree)
+            }
+            Points::Table => (prim_over(m, &[], k, n), Vec::new()),
         };
-        edges.sort_by(f64::total_cmp);
-        let mut lightest = Vec::with_capacity(edges.len() + 1);
+        weights.sort_by(f64::total_cmp);
+        tree.sort_by(|a, b| a.2.total_cmp(&b.2));
+        let mut lightest = Vec::with_capacity(weights.len() + 1);
         lightest.push(0.0);
-        for w in edges {
+        for w in weights {
             lightest.push(lightest[lightest.len() - 1] + w);
         }
-        Paths { lightest }
+        Paths { lightest, tree }
     }
 
     /// `P_j`: the weight of the lightest spanning forest of the tasks with `j ≥ 1` trees.
@@ -504,6 +527,54 @@ mod tests {
     }
 
     #[test]
+    fn the_region_bound_never_exceeds_the_optimum_and_beats_the_round_trip_on_far_clusters() {
+        // Depots spread over a 40 × 40 square, tasks in one or two tight clusters: where the
+        // region bound is above the round trip it is the one being checked.
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let mut above = 0;
+        for case in 0..300 {
+            let k = rng.random_range(1..4);
+            let n = rng.random_range(2..7);
+            let centres = [
+                [rng.random_range(0.0..40.0), rng.random_range(0.0..40.0)],
+                [rng.random_range(0.0..40.0), rng.random_range(0.0..40.0)],
+            ];
+            let pts: Vec<[f64; 2]> = (0..k + n)
+                .map(|i| {
+                    if i < k {
+                        [rng.random_range(0.0..40.0), rng.random_range(0.0..40.0)]
+                    } else {
+                        let c = centres[i % (1 + case % 2)];
+                        [
+                            c[0] + rng.random_range(-1.5..1.5),
+                            c[1] + rng.random_range(-1.5..1.5),
+                        ]
+                    }
+                })
+                .collect();
+            let m = Euclid::new(pts.clone());
+            let spatial = plane(&pts);
+            let tree = Paths::new(&m, &Points::Spatial(&spatial), k, n).tree;
+            let region = regions::bound(&m, &spatial, k, &tree);
+            let opt = brute_force_makespan(&m, k, n);
+            assert!(
+                region <= opt * (1.0 + 1e-12),
+                "case {case}: region bound {region} > optimum {opt}"
+            );
+            let round_trip = (k..k + n)
+                .map(|t| 2.0 * (0..k).map(|g| m.dist(g, t)).fold(f64::INFINITY, f64::min))
+                .fold(0.0, f64::max);
+            if region > round_trip * (1.0 + 1e-9) {
+                above += 1;
+            }
+        }
+        assert!(
+            above > 30,
+            "the region bound beat the round trip {above} times"
+        );
+    }
+
+    #[test]
     fn agents_too_far_to_work_take_no_share_and_every_route_pays_its_way_home() {
         // Agent 0 sits among 200 tasks on a unit circle around (0, 0); agents 1 and 2 are 50
         // away. Their round trips (≥ 98) exceed what agent 0 alone needs (about 2π + 2), so the
@@ -571,6 +642,74 @@ mod tests {
         assert!(lb <= plan, "bound {lb}, a plan {plan}");
         let lb_table = bound_on(&m, None, k, n, true);
         assert!(close(lb, lb_table), "{lb} against {lb_table}");
+    }
+
+    #[test]
+    fn a_far_dense_cluster_is_shared_only_by_the_agents_that_cross_to_it() {
+        // Four depots at the corners of a 10 × 10 square, four tasks beside each, and a grid of
+        // 20 × 20 tasks 0.2 apart around (100, 100). Every agent has tasks at hand, so no tree
+        // of all the tasks sees the crossing, and the round trip pays the grid's far corner
+        // but not its 80 of inner length; whoever serves the grid crosses about 125 each way,
+        // and a fourth agent's crossing costs more than its share of the grid saves.
+        let depots = [[0.0, 0.0], [10.0, 0.0], [0.0, 10.0], [10.0, 10.0]];
+        let (k, side) = (4, 20);
+        let mut pts: Vec<[f64; 2]> = depots.to_vec();
+        for d in depots {
+            for (dx, dy) in [(0.1, 0.1), (-0.1, 0.1), (-0.1, -0.1), (0.1, -0.1)] {
+                pts.push([d[0] + dx, d[1] + dy]);
+            }
+        }
+        let locals = pts.len() - k;
+        let at = |row: usize, col: usize| k + locals + row * side + col;
+        for row in 0..side {
+            for col in 0..side {
+                pts.push([98.1 + 0.2 * col as f64, 98.1 + 0.2 * row as f64]);
+            }
+        }
+        let n = pts.len() - k;
+        let m = Euclid::new(pts.clone());
+        let lb = bound_on(&m, Some(&plane(&pts)), k, n, true);
+        let round_trip = (k..k + n)
+            .map(|t| 2.0 * (0..k).map(|g| m.dist(g, t)).fold(f64::INFINITY, f64::min))
+            .fold(0.0, f64::max);
+        assert!(
+            lb >= 1.05 * round_trip,
+            "bound {lb}, round trip {round_trip}"
+        );
+        // A plan: agent 0 tours every local task; agents 1 to 3 each sweep a block of the
+        // grid's rows, row by row, in the best assignment of the blocks.
+        let cost = |g: usize, route: &[usize]| {
+            m.dist(g, route[0])
+                + route.windows(2).map(|w| m.dist(w[0], w[1])).sum::<f64>()
+                + m.dist(route[route.len() - 1], g)
+        };
+        let tour: Vec<usize> = [0, 1, 3, 2]
+            .iter()
+            .flat_map(|&d| (0..4).map(move |i| k + 4 * d + i))
+            .collect();
+        let block = |b: usize| -> Vec<usize> {
+            (b * side / 3..(b + 1) * side / 3)
+                .flat_map(|row| {
+                    (0..side).map(move |c| at(row, if row % 2 == 0 { c } else { side - 1 - c }))
+                })
+                .collect()
+        };
+        let plan = [
+            [0, 1, 2],
+            [0, 2, 1],
+            [1, 0, 2],
+            [1, 2, 0],
+            [2, 0, 1],
+            [2, 1, 0],
+        ]
+        .iter()
+        .map(|order| {
+            (0..3)
+                .map(|b| cost(1 + order[b], &block(b)))
+                .fold(cost(0, &tour), f64::max)
+        })
+        .fold(f64::INFINITY, f64::min);
+        assert!(lb <= plan, "bound {lb}, a plan {plan}");
     }
 
     #[test]
