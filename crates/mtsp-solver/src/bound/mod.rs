@@ -39,9 +39,9 @@
 //!
 //! F does not grow with T (A(T) only grows, and so does the next section's term), so the bound
 //! is the least T with `T ≥ F(T)`: with the agents sorted by trip, the set is a prefix, and a
-//! binary search over the prefixes finds where the trips overtake F. When every agent's trip is within F(all agents) (depots among
-//! the tasks, the usual case) that is one forest, F(all) ≥ MSF / k, and nothing else is
-//! computed.
+//! binary search over the prefixes finds where the trips overtake F. When every agent's trip is
+//! within F(all agents) (depots among the tasks, the usual case) that is one forest, F(all) ≥
+//! MSF / k, and no other rooted forest is computed.
 //!
 //! # The inner paths, with every first and last leg paid
 //!
@@ -75,6 +75,8 @@
 //! On the plane and the sphere the forest comes from Borůvka rounds over a k-d tree (`boruvka`):
 //! O(n log n) in practice and exact, with no claim about which graph contains the tree. Tables
 //! (caller matrices, obstacle paths) use Prim's O(N²) on the table itself, whose size is capped.
+//! The tasks' own tree is found the same way, beside the agents' ends; the regions reuse it, with
+//! one k-d tree per cluster tried and a nearest-task query per agent.
 
 mod boruvka;
 mod regions;
@@ -464,6 +466,13 @@ mod tests {
         lower_bound(m, points, &cands, k, n, tri)
     }
 
+    /// Twice the distance from the task farthest from its nearest depot: the round-trip bound.
+    fn farthest_round_trip(m: &impl Metric, k: usize, n: usize) -> f64 {
+        (k..k + n)
+            .map(|t| 2.0 * (0..k).map(|g| m.dist(g, t)).fold(f64::INFINITY, f64::min))
+            .fold(0.0, f64::max)
+    }
+
     #[test]
     fn the_bound_never_exceeds_the_optimum_of_tiny_problems() {
         let mut rng = ChaCha8Rng::seed_from_u64(3);
@@ -561,10 +570,7 @@ mod tests {
                 region <= opt * (1.0 + 1e-12),
                 "case {case}: region bound {region} > optimum {opt}"
             );
-            let round_trip = (k..k + n)
-                .map(|t| 2.0 * (0..k).map(|g| m.dist(g, t)).fold(f64::INFINITY, f64::min))
-                .fold(0.0, f64::max);
-            if region > round_trip * (1.0 + 1e-9) {
+            if region > farthest_round_trip(&m, k, n) * (1.0 + 1e-9) {
                 above += 1;
             }
         }
@@ -669,9 +675,7 @@ mod tests {
         let n = pts.len() - k;
         let m = Euclid::new(pts.clone());
         let lb = bound_on(&m, Some(&plane(&pts)), k, n, true);
-        let round_trip = (k..k + n)
-            .map(|t| 2.0 * (0..k).map(|g| m.dist(g, t)).fold(f64::INFINITY, f64::min))
-            .fold(0.0, f64::max);
+        let round_trip = farthest_round_trip(&m, k, n);
         assert!(
             lb >= 1.05 * round_trip,
             "bound {lb}, round trip {round_trip}"
