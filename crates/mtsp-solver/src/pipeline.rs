@@ -325,7 +325,8 @@ fn passes_until(now: Instant, deadline: Instant) -> Instant {
         .mul_f64(PASSES_SHARE)
 }
 
-/// The passes of `fast` from `plan`, until `until` if given.
+/// The passes of `fast` from `plan`, until `until` if given; at scale, when they converged
+/// before `until`, followed by diffusion (`Fast::diffuse`).
 fn run_passes(
     m: &impl Metric,
     cands: &Candidates,
@@ -336,7 +337,10 @@ fn run_passes(
     until: Option<Instant>,
 ) -> (Plan, u32, Option<StopReason>) {
     let mut fast = Fast::new(m, cands, k, plan.route_of.len());
-    let (passes, stopped) = fast.run(&mut plan, rng, watch, until);
+    let (mut passes, mut stopped) = fast.run(&mut plan, rng, watch, until);
+    if stopped.is_none() {
+        (passes, stopped) = fast.diffuse(&mut plan, rng, watch, until, passes);
+    }
     (plan, passes, stopped)
 }
 

@@ -9,6 +9,10 @@
 //!   2-opt and Or-opt near the change).
 //! - The candidate agents are the M nearest depots plus the agents serving the task's nearest
 //!   tasks, so that agents sharing a depot still see each other's work.
+//!
+//! Above `FAR_SCAN_TASKS`, converged passes go on with `Fast::diffuse`: a few passes under a
+//! pairwise rule (`Rule::Pair`) that lets load flow from a route near the makespan to a short
+//! neighbour, then the plain passes again.
 
 use std::time::Instant;
 
@@ -49,6 +53,27 @@ const ROUTE_NEIGHBOURS: usize = 6;
 /// 0.3 and 0.5 (BENCHMARKS.md, "Idle agents").
 pub(crate) const FLOOR_SHARE: f64 = 0.2;
 
+/// The pairwise passes of diffusion (`Fast::diffuse`).
+const DIFFUSE_PASSES: u32 = 3;
+
+/// A pairwise migration may raise the total by at most this many times what it takes off the
+/// longer of its two routes. Passes only, 1000 × 100,000 uniform, one round: slope 3 and 30
+/// both ended at 26.956, 10 at 26.768 (BENCHMARKS.md, "Diffusion").
+const DIFFUSE_SLOPE: f64 = 10.0;
+
+/// How a migration is judged.
+#[derive(Clone, Copy, PartialEq, Debug)]
+enum Rule {
+    /// The plan's (max, total) must fall: the paper's strict lexicographic rule.
+    Plan,
+    /// The longer of the two routes it touches must shrink (so the makespan never rises), the
+    /// total rising by at most `DIFFUSE_SLOPE` times that. With a thousand routes within 2% of
+    /// the makespan, lowering it needs every one of them to shrink at once, and a route just
+    /// below it has no reason under `Plan` to pass work to a short neighbour: load stays where
+    /// the first plan put it. Pairwise, it flows down the slope between neighbours.
+    Pair,
+}
+
 /// Below this length a route may not shrink: `FLOOR_SHARE` of the mean of `loads`, and zero
 /// when the problem is `small` (up to `FAR_SCAN_TASKS`), so smaller problems take exactly the
 /// old path. The passes and the improvement phase both ask here.
@@ -85,6 +110,7 @@ pub struct Fast<'a, M: Metric> {
     /// Whether routes without a task near the inserted one are scanned in full
     /// (`FAR_SCAN_TASKS`), and whether routes may shrink below `FLOOR_SHARE` of the mean.
     far_scan: bool,
+    rule: Rule,
 }
 
 impl<'a, M: Metric> Fast<'a, M> {
@@ -101,6 +127,7 @@ impl<'a, M: Metric> Fast<'a, M> {
             prefix: vec![Vec::new(); agents],
             fresh: vec![false; agents],
             far_scan: nodes - agents <= FAR_SCAN_TASKS,
+            rule: Rule::Plan,
         }
     }
 
@@ -133,15 +160,31 @@ impl<'a, M: Metric> Fast<'a, M> {
         watch: &mut RunControl,
         until: Option<Instant>,
     ) -> (u32, Option<StopReason>) {
+        self.passes_from(plan, rng, watch, until, 0)
+    }
+
+    /// `run`, its passes numbered from `first` (for reports and `max_passes`); returns the
+    /// number of the last pass completed.
+    fn passes_from(
+        &mut self,
+        plan: &mut Plan,
+        rng: &mut ChaCha8Rng,
+        watch: &mut RunControl,
+        until: Option<Instant>,
+        first: u32,
+    ) -> (u32, Option<StopReason>) {
         self.fresh.fill(false);
         let tasks = plan.route_of.len() - self.agents;
         let mut order: Vec<u32> = (self.agents..self.agents + tasks)
             .map(|t| t as u32)
             .collect();
-        let mut pass = 0;
+        let mut pass = first;
         loop {
             if watch.passes_exhausted(pass) {
                 return (pass, watch.stopped());
+            }
+            if self.rule == Rule::Pair && pass == first + DIFFUSE_PASSES {
+                return (pass, None);
             }
             order.shuffle(rng);
             let mut moved = 0u64;
@@ -157,7 +200,11 @@ impl<'a, M: Metric> Fast<'a, M> {
                         return (pass, None);
                     }
                 }
-                if self.migrate(plan, t as usize) || self.exchange(plan, t as usize) {
+                let moves = match self.rule {
+                    Rule::Plan => self.migrate(plan, t as usize) || self.exchange(plan, t as usize),
+                    Rule::Pair => self.migrate(plan, t as usize),
+                };
+                if moves {
                     moved += 1;
                 }
             }
@@ -170,7 +217,41 @@ impl<'a, M: Metric> Fast<'a, M> {
         }
     }
 
-    /// Moves task node `t` to the candidate agent that improves the plan most, if any does.
+    /// At scale (beyond `FAR_SCAN_TASKS`), after `done` passes that converged:
+    /// `DIFFUSE_PASSES` pairwise passes (`Rule::Pair`) then plain passes to convergence, kept
+    /// only when the plan ends lower by the lexicographic rule (otherwise the plan before them
+    /// is put back). Returns the passes run in all, and why the watch stopped them, if it did.
+    /// Smaller problems are left as they are. The makespan never rises on the way, the total
+    /// may for a few passes. One round: a second took clustered 1000 × 100,000 from 23.6 s to
+    /// 30.3 s for 0.7% more (BENCHMARKS.md, "Diffusion").
+    pub fn diffuse(
+        &mut self,
+        plan: &mut Plan,
+        rng: &mut ChaCha8Rng,
+        watch: &mut RunControl,
+        until: Option<Instant>,
+        done: u32,
+    ) -> (u32, Option<StopReason>) {
+        if self.far_scan || until.is_some_and(|u| Instant::now() >= u) {
+            return (done, None);
+        }
+        let before = (plan.tours.clone(), plan.loads.costs().to_vec());
+        let objective = plan.loads.objective();
+        self.rule = Rule::Pair;
+        let (spread, stopped) = self.passes_from(plan, rng, watch, until, done);
+        self.rule = Rule::Plan;
+        let (passes, stopped) = match stopped {
+            None => self.passes_from(plan, rng, watch, until, spread),
+            reason => (spread, reason),
+        };
+        if !plan.loads.objective().better_than(&objective) {
+            *plan = Plan::new(before.0, before.1, plan.route_of.len());
+        }
+        (passes, stopped)
+    }
+
+    /// Moves task node `t` to the candidate agent that improves the plan most, if any does
+    /// (by `self.rule`).
     pub fn migrate(&mut self, plan: &mut Plan, t: usize) -> bool {
         let m = self.m;
         let r = plan.route_of[t] as usize;
@@ -193,25 +274,48 @@ impl<'a, M: Metric> Fast<'a, M> {
         }
         self.collect_targets(plan, t, r);
         let current = plan.loads.objective();
-        let mut best: Option<(Objective, usize, usize, f64)> = None;
-        for k in 0..self.targets.len() {
-            let g = self.targets[k] as usize;
-            let (q, ins) = self.cheapest_insertion(plan, g, t);
-            let cost_g = plan.loads.cost(g) + ins;
-            let obj = plan.loads.after(r, cost_r, g, cost_g);
-            if best.is_none_or(|(b, ..)| obj.better_than(&b)) {
-                best = Some((obj, g, q, cost_g));
+        let (g, q, cost_g) = match self.rule {
+            Rule::Plan => {
+                let mut best: Option<(Objective, usize, usize, f64)> = None;
+                for k in 0..self.targets.len() {
+                    let g = self.targets[k] as usize;
+                    let (q, ins) = self.cheapest_insertion(plan, g, t);
+                    let cost_g = plan.loads.cost(g) + ins;
+                    let obj = plan.loads.after(r, cost_r, g, cost_g);
+                    if best.is_none_or(|(b, ..)| obj.better_than(&b)) {
+                        best = Some((obj, g, q, cost_g));
+                    }
+                }
+                let Some((estimate, g, q, cost_g)) = best else {
+                    return false;
+                };
+                let worth_trying = estimate.better_than(&current)
+                    || (estimate.max <= current.max * (1.0 + TRIAL_SLACK)
+                        && estimate.total - current.total
+                            < TRIAL_SLACK * (plan.loads.cost(r) + cost_g));
+                if !worth_trying {
+                    return false;
+                }
+                (g, q, cost_g)
             }
-        }
-        let Some((estimate, g, q, cost_g)) = best else {
-            return false;
+            Rule::Pair => {
+                let mut best: Option<(f64, usize, usize, f64)> = None;
+                for k in 0..self.targets.len() {
+                    let g = self.targets[k] as usize;
+                    let (q, ins) = self.cheapest_insertion(plan, g, t);
+                    let cost_g = plan.loads.cost(g) + ins;
+                    if let Some(gain) = pair_gain(&plan.loads, r, cost_r, g, cost_g) {
+                        if best.is_none_or(|(b, ..)| gain > b) {
+                            best = Some((gain, g, q, cost_g));
+                        }
+                    }
+                }
+                let Some((_, g, q, cost_g)) = best else {
+                    return false;
+                };
+                (g, q, cost_g)
+            }
         };
-        let worth_trying = estimate.better_than(&current)
-            || (estimate.max <= current.max * (1.0 + TRIAL_SLACK)
-                && estimate.total - current.total < TRIAL_SLACK * (plan.loads.cost(r) + cost_g));
-        if !worth_trying {
-            return false;
-        }
         self.trial_from.clear();
         self.trial_from.extend_from_slice(&plan.tours[r]);
         self.trial_from.remove(p);
@@ -235,9 +339,11 @@ impl<'a, M: Metric> Fast<'a, M> {
             Seeds::Only(&[t as u32]),
             Some(cost_g),
         );
-        if plan.loads.after(r, c_from, g, c_to).better_than(&current)
-            && keeps_floor(floor, plan.loads.cost(r), c_from)
-        {
+        let accepted = match self.rule {
+            Rule::Plan => plan.loads.after(r, c_from, g, c_to).better_than(&current),
+            Rule::Pair => pair_gain(&plan.loads, r, c_from, g, c_to).is_some(),
+        };
+        if accepted && keeps_floor(floor, plan.loads.cost(r), c_from) {
             self.commit(plan, r, c_from, g, c_to);
             true
         } else {
@@ -313,6 +419,17 @@ impl<'a, M: Metric> Fast<'a, M> {
         }
         best
     }
+}
+
+/// What moving a task from route `r` to route `g` (their costs becoming `cost_r` and
+/// `cost_g`) takes off the longer of the two, if `Rule::Pair` accepts it: the longer shrinks
+/// and the total rises by at most `DIFFUSE_SLOPE` times that.
+fn pair_gain(loads: &RouteCosts, r: usize, cost_r: f64, g: usize, cost_g: f64) -> Option<f64> {
+    let (old_r, old_g) = (loads.cost(r), loads.cost(g));
+    let longer = old_r.max(old_g);
+    let gain = longer - cost_r.max(cost_g);
+    let added = cost_r + cost_g - old_r - old_g;
+    (gain > 1e-9 * longer && added <= DIFFUSE_SLOPE * gain).then_some(gain)
 }
 
 #[cfg(test)]
@@ -441,7 +558,139 @@ mod tests {
         assert!(full.loads.objective().better_than(&cut.loads.objective()));
     }
 
+    #[test]
+    fn the_pairwise_rule_takes_what_shrinks_the_longer_of_two_routes_within_the_slope() {
+        let loads = RouteCosts::new(vec![30.0, 20.0, 5.0]);
+        // Route 1 to route 2: the longer (20) becomes 18, the total rises 4 (≤ 10 × 2).
+        assert_eq!(pair_gain(&loads, 1, 16.0, 2, 18.0), Some(2.0));
+        // The total rises 2.9, more than 10 times the 0.1 taken off; 0.9 is within it.
+        assert_eq!(pair_gain(&loads, 1, 19.9, 2, 8.0), None);
+        assert!(pair_gain(&loads, 1, 19.9, 2, 6.0).is_some());
+        // The receiving route ends longer than the longer one was.
+        assert_eq!(pair_gain(&loads, 1, 16.0, 2, 21.0), None);
+        // A task leaving the short route for the long one never shrinks the longer.
+        assert_eq!(pair_gain(&loads, 2, 4.0, 1, 20.5), None);
+    }
+
+    /// Agent 0's column is the makespan (about 60) far to the right; agent 1 serves a row out of
+    /// its depot at the origin and task `t` at its end; agent 2, whose depot is nearer `t`,
+    /// serves one task. Moving `t` to agent 2 shortens agent 1 (24 to 20) and lengthens agent 2
+    /// (2 to 18): the total rises 12 and the makespan stays.
+    fn a_slope() -> (Vec<[f64; 2]>, usize, Vec<Vec<u32>>) {
+        let mut pts: Vec<[f64; 2]> = vec![[200.0, 0.0], [0.0, 0.0], [20.0, 0.0]];
+        let column: Vec<u32> = (1..=30)
+            .map(|i| {
+                pts.push([200.0, i as f64]);
+                (pts.len() - 1) as u32
+            })
+            .collect();
+        let mut row: Vec<u32> = (1..=10)
+            .map(|i| {
+                pts.push([i as f64, 0.0]);
+                (pts.len() - 1) as u32
+            })
+            .collect();
+        let t = pts.len();
+        pts.push([12.0, 0.0]);
+        row.push(t as u32);
+        pts.push([21.0, 0.0]);
+        let single = vec![(pts.len() - 1) as u32];
+        (pts, t, vec![column, row, single])
+    }
+
+    #[test]
+    fn the_pairwise_rule_moves_work_down_a_slope_the_plan_rule_refuses() {
+        let (pts, t, tours) = a_slope();
+        let k = 3;
+        let m = Euclid::new(pts.clone());
+        let cands = Candidates::planar(&pts, k, 2, 6);
+        let costs: Vec<f64> = tours
+            .iter()
+            .enumerate()
+            .map(|(g, x)| tour_cost(&m, g, x))
+            .collect();
+        let mut fast = Fast::new(&m, &cands, k, pts.len());
+        fast.far_scan = false;
+        let mut plan = Plan::new(tours.clone(), costs.clone(), pts.len());
+        assert!(!fast.migrate(&mut plan, t));
+        assert_eq!(plan.tours, tours);
+        fast.rule = Rule::Pair;
+        assert!(fast.migrate(&mut plan, t));
+        assert_eq!(plan.route_of[t], 2);
+        assert!((plan.loads.cost(1) - 20.0).abs() < 1e-9);
+        assert!((plan.loads.cost(2) - 18.0).abs() < 1e-9);
+        assert_eq!(plan.loads.max(), costs[0]);
+        assert!(plan.loads.total() > costs.iter().sum::<f64>() + 11.0);
+    }
+
+    #[test]
+    fn diffusion_that_ends_no_lower_puts_the_plan_back() {
+        // On `a_slope` nothing can shorten agent 0's column, so the round ends at the same
+        // makespan with a higher total and the plan before it comes back. Below
+        // `FAR_SCAN_TASKS` diffusion does nothing at all.
+        let (pts, _, tours) = a_slope();
+        let k = 3;
+        let m = Euclid::new(pts.clone());
+        let cands = Candidates::planar(&pts, k, 2, 6);
+        let costs: Vec<f64> = tours
+            .iter()
+            .enumerate()
+            .map(|(g, x)| tour_cost(&m, g, x))
+            .collect();
+        let stop = crate::progress::StopSignal::new();
+        let mut silent = crate::progress::Silent;
+        let mut watch = RunControl::new(None, None, &mut silent, &stop);
+        let mut rng = <ChaCha8Rng as rand::SeedableRng>::seed_from_u64(1);
+        let mut fast = Fast::new(&m, &cands, k, pts.len());
+        let mut plan = Plan::new(tours, costs, pts.len());
+        fast.run(&mut plan, &mut rng, &mut watch, None);
+        let settled = plan.tours.clone();
+        let run = (&mut rng, &mut watch);
+        assert_eq!(fast.diffuse(&mut plan, run.0, run.1, None, 5), (5, None));
+        fast.far_scan = false;
+        let (passes, reason) = fast.diffuse(&mut plan, run.0, run.1, None, 5);
+        // Numbered on from the passes before: at least one pairwise pass and one plain one.
+        assert!(passes >= 5 + 2 && reason.is_none(), "{passes}");
+        assert_eq!(plan.tours, settled);
+        assert_eq!(fast.rule, Rule::Plan);
+    }
+
     proptest! {
+        #[test]
+        fn diffusion_never_raises_the_plan_and_keeps_every_task_once(
+            pts in prop::collection::vec((0.0..100.0f64, 0.0..100.0f64).prop_map(|(x, y)| [x, y]), 12..80),
+            k in 2usize..6,
+            seed in 0u64..1000,
+        ) {
+            let nodes = pts.len();
+            let m = Euclid::new(pts.clone());
+            let cands = Candidates::planar(&pts, k, 2, 6);
+            // Round-robin tours: far from converged, so the passes have work to do.
+            let tours: Vec<Vec<u32>> = (0..k)
+                .map(|g| (k..nodes).filter(|t| t % k == g).map(|t| t as u32).collect())
+                .collect();
+            let costs = tours.iter().enumerate().map(|(g, t)| tour_cost(&m, g, t)).collect();
+            let mut plan = Plan::new(tours, costs, nodes);
+            let stop = crate::progress::StopSignal::new();
+            let mut silent = crate::progress::Silent;
+            let mut watch = RunControl::new(None, None, &mut silent, &stop);
+            let mut rng = <ChaCha8Rng as rand::SeedableRng>::seed_from_u64(seed);
+            let mut fast = Fast::new(&m, &cands, k, nodes);
+            fast.far_scan = false;
+            let (done, _) = fast.run(&mut plan, &mut rng, &mut watch, None);
+            let before = plan.loads.objective();
+            fast.diffuse(&mut plan, &mut rng, &mut watch, None, done);
+            let after = plan.loads.objective();
+            prop_assert!(after.better_than(&before) || after == before, "{after:?} vs {before:?}");
+            let mut seen: Vec<u32> = plan.tours.concat();
+            seen.sort_unstable();
+            prop_assert_eq!(seen, (k as u32..nodes as u32).collect::<Vec<_>>());
+            for (g, tour) in plan.tours.iter().enumerate() {
+                prop_assert!((tour_cost(&m, g, tour) - plan.loads.cost(g)).abs() < 1e-9);
+                prop_assert!(tour.iter().all(|&t| plan.route_of[t as usize] as usize == g));
+            }
+        }
+
         #[test]
         fn the_relocate_price_equals_the_recomputed_cost_difference(
             pts in prop::collection::vec((0.0..100.0f64, 0.0..100.0f64).prop_map(|(x, y)| [x, y]), 8..90),
