@@ -530,29 +530,17 @@ mod tests {
         let (k, nodes) = (3, pts.len());
         let m = Euclid::new(pts.clone());
         let cands = Candidates::planar(&pts, k, 2, 6);
-        let tours: Vec<Vec<u32>> = (0..k)
-            .map(|g| {
-                (k..nodes)
-                    .filter(|t| t % k == g)
-                    .map(|t| t as u32)
-                    .collect()
-            })
-            .collect();
-        let costs: Vec<f64> = tours
-            .iter()
-            .enumerate()
-            .map(|(g, x)| tour_cost(&m, g, x))
-            .collect();
+        let mut cut = round_robin(&m, k, nodes);
+        let tours = cut.tours.clone();
         let stop = crate::progress::StopSignal::new();
         let mut silent = crate::progress::Silent;
         let mut watch = RunControl::new(None, None, &mut silent, &stop);
         let mut rng = <ChaCha8Rng as rand::SeedableRng>::seed_from_u64(3);
-        let mut cut = Plan::new(tours.clone(), costs.clone(), nodes);
         let mut fast = Fast::new(&m, &cands, k, nodes);
         let (passes, reason) = fast.run(&mut cut, &mut rng, &mut watch, Some(Instant::now()));
         assert_eq!((passes, reason), (0, None));
         assert_eq!(cut.tours, tours);
-        let mut full = Plan::new(tours, costs, nodes);
+        let mut full = round_robin(&m, k, nodes);
         let (passes, reason) = fast.run(&mut full, &mut rng, &mut watch, None);
         assert!(passes >= 1 && reason.is_none());
         assert!(full.loads.objective().better_than(&cut.loads.objective()));
@@ -576,7 +564,8 @@ mod tests {
     /// its depot at the origin and task `t` at its end; agent 2, whose depot is nearer `t`,
     /// serves one task. Moving `t` to agent 2 shortens agent 1 (24 to 20) and lengthens agent 2
     /// (2 to 18): the total rises 12 and the makespan stays.
-    fn a_slope() -> (Vec<[f64; 2]>, usize, Vec<Vec<u32>>) {
+    /// Returns the metric, the candidates, `t`, the tours and their costs.
+    fn a_slope() -> (Euclid, Candidates, usize, Vec<Vec<u32>>, Vec<f64>) {
         let mut pts: Vec<[f64; 2]> = vec![[200.0, 0.0], [0.0, 0.0], [20.0, 0.0]];
         let column: Vec<u32> = (1..=30)
             .map(|i| {
@@ -594,24 +583,24 @@ mod tests {
         pts.push([12.0, 0.0]);
         row.push(t as u32);
         pts.push([21.0, 0.0]);
-        let single = vec![(pts.len() - 1) as u32];
-        (pts, t, vec![column, row, single])
-    }
-
-    #[test]
-    fn the_pairwise_rule_moves_work_down_a_slope_the_plan_rule_refuses() {
-        let (pts, t, tours) = a_slope();
-        let k = 3;
-        let m = Euclid::new(pts.clone());
-        let cands = Candidates::planar(&pts, k, 2, 6);
-        let costs: Vec<f64> = tours
+        let tours = vec![column, row, vec![(pts.len() - 1) as u32]];
+        let cands = Candidates::planar(&pts, 3, 2, 6);
+        let m = Euclid::new(pts);
+        let costs = tours
             .iter()
             .enumerate()
             .map(|(g, x)| tour_cost(&m, g, x))
             .collect();
-        let mut fast = Fast::new(&m, &cands, k, pts.len());
+        (m, cands, t, tours, costs)
+    }
+
+    #[test]
+    fn the_pairwise_rule_moves_work_down_a_slope_the_plan_rule_refuses() {
+        let (m, cands, t, tours, costs) = a_slope();
+        let nodes = t + 2;
+        let mut fast = Fast::new(&m, &cands, 3, nodes);
         fast.far_scan = false;
-        let mut plan = Plan::new(tours.clone(), costs.clone(), pts.len());
+        let mut plan = Plan::new(tours.clone(), costs.clone(), nodes);
         assert!(!fast.migrate(&mut plan, t));
         assert_eq!(plan.tours, tours);
         fast.rule = Rule::Pair;
@@ -628,31 +617,42 @@ mod tests {
         // On `a_slope` nothing can shorten agent 0's column, so the round ends at the same
         // makespan with a higher total and the plan before it comes back. Below
         // `FAR_SCAN_TASKS` diffusion does nothing at all.
-        let (pts, _, tours) = a_slope();
-        let k = 3;
-        let m = Euclid::new(pts.clone());
-        let cands = Candidates::planar(&pts, k, 2, 6);
-        let costs: Vec<f64> = tours
-            .iter()
-            .enumerate()
-            .map(|(g, x)| tour_cost(&m, g, x))
-            .collect();
+        let (m, cands, t, tours, costs) = a_slope();
+        let nodes = t + 2;
         let stop = crate::progress::StopSignal::new();
         let mut silent = crate::progress::Silent;
         let mut watch = RunControl::new(None, None, &mut silent, &stop);
         let mut rng = <ChaCha8Rng as rand::SeedableRng>::seed_from_u64(1);
-        let mut fast = Fast::new(&m, &cands, k, pts.len());
-        let mut plan = Plan::new(tours, costs, pts.len());
+        let mut fast = Fast::new(&m, &cands, 3, nodes);
+        let mut plan = Plan::new(tours, costs, nodes);
         fast.run(&mut plan, &mut rng, &mut watch, None);
         let settled = plan.tours.clone();
-        let run = (&mut rng, &mut watch);
-        assert_eq!(fast.diffuse(&mut plan, run.0, run.1, None, 5), (5, None));
+        let small = fast.diffuse(&mut plan, &mut rng, &mut watch, None, 5);
+        assert_eq!(small, (5, None));
         fast.far_scan = false;
-        let (passes, reason) = fast.diffuse(&mut plan, run.0, run.1, None, 5);
+        let (passes, reason) = fast.diffuse(&mut plan, &mut rng, &mut watch, None, 5);
         // Numbered on from the passes before: at least one pairwise pass and one plain one.
         assert!(passes >= 5 + 2 && reason.is_none(), "{passes}");
         assert_eq!(plan.tours, settled);
         assert_eq!(fast.rule, Rule::Plan);
+    }
+
+    /// Task `t` on agent `t % k`, in index order.
+    fn round_robin(m: &Euclid, k: usize, nodes: usize) -> Plan {
+        let tours: Vec<Vec<u32>> = (0..k)
+            .map(|g| {
+                (k..nodes)
+                    .filter(|t| t % k == g)
+                    .map(|t| t as u32)
+                    .collect()
+            })
+            .collect();
+        let costs = tours
+            .iter()
+            .enumerate()
+            .map(|(g, t)| tour_cost(m, g, t))
+            .collect();
+        Plan::new(tours, costs, nodes)
     }
 
     proptest! {
@@ -665,12 +665,8 @@ mod tests {
             let nodes = pts.len();
             let m = Euclid::new(pts.clone());
             let cands = Candidates::planar(&pts, k, 2, 6);
-            // Round-robin tours: far from converged, so the passes have work to do.
-            let tours: Vec<Vec<u32>> = (0..k)
-                .map(|g| (k..nodes).filter(|t| t % k == g).map(|t| t as u32).collect())
-                .collect();
-            let costs = tours.iter().enumerate().map(|(g, t)| tour_cost(&m, g, t)).collect();
-            let mut plan = Plan::new(tours, costs, nodes);
+            // Far from converged, so the passes have work to do.
+            let mut plan = round_robin(&m, k, nodes);
             let stop = crate::progress::StopSignal::new();
             let mut silent = crate::progress::Silent;
             let mut watch = RunControl::new(None, None, &mut silent, &stop);
@@ -701,11 +697,7 @@ mod tests {
             let nodes = pts.len();
             let m = Euclid::new(pts.clone());
             let cands = Candidates::planar(&pts, k, 2, 6);
-            let tours: Vec<Vec<u32>> = (0..k)
-                .map(|g| (k..nodes).filter(|t| t % k == g).map(|t| t as u32).collect())
-                .collect();
-            let costs = tours.iter().enumerate().map(|(g, t)| tour_cost(&m, g, t)).collect();
-            let plan = Plan::new(tours, costs, nodes);
+            let plan = round_robin(&m, k, nodes);
             let fast = Fast::new(&m, &cands, k, nodes);
             let t = k + pick % (nodes - k);
             let r = plan.route_of[t] as usize;
