@@ -36,6 +36,14 @@ const EPOCH: u64 = 256;
 /// Every this many epochs, every worker restarts from the best solution found.
 const SYNC_EVERY: u32 = 8;
 
+/// The same beyond `FAR_SCAN_TASKS`. With 1000 routes, 2048 iterations touch each route a
+/// few times, and a restart from the best throws away the balancing the walk did since that
+/// has not yet lowered the makespan (hundreds of routes sit near it, and all of them must
+/// shrink first). On the clustered 1000 × 100,000 problem with 400,000 iterations on one
+/// thread: 26.056 syncing every 8 epochs, 25.913 every 16, 25.863 every 64, 25.928 every 256
+/// (BENCHMARKS.md, "Fewer syncs at scale").
+const SYNC_EVERY_AT_SCALE: u32 = 64;
+
 /// The target sits this fraction below the worker's best makespan.
 const TARGET_GAP: f64 = 0.01;
 
@@ -401,6 +409,8 @@ pub struct Anneal<'a, M: Metric> {
     leg: u64,
     /// The best plan of the earlier legs.
     kept: Option<Kept>,
+    /// `SYNC_EVERY`, or `SYNC_EVERY_AT_SCALE` beyond `FAR_SCAN_TASKS`.
+    sync_every: u32,
 }
 
 /// The best plan of a finished leg: its tours, their costs, its objective, and the moves along
@@ -479,6 +489,11 @@ impl<'a, M: Metric> Anneal<'a, M> {
             legs,
             leg: 0,
             kept: None,
+            sync_every: if nodes - agents <= FAR_SCAN_TASKS {
+                SYNC_EVERY
+            } else {
+                SYNC_EVERY_AT_SCALE
+            },
         }
     }
 
@@ -667,7 +682,7 @@ impl<'a, M: Metric> Anneal<'a, M> {
         if self.legs.is_none() && epoch == SYNC_EVERY {
             self.legs = Some(self.measured_legs());
         }
-        if epoch % SYNC_EVERY == 0 {
+        if epoch % self.sync_every == 0 {
             self.committed = leg_moves;
             self.best_from = None;
             self.sync();
