@@ -1037,6 +1037,34 @@ mod tests {
     }
 
     #[test]
+    fn workers_restart_from_the_best_less_often_beyond_the_far_scan_size() {
+        // Round-robin plans on seeded points: only the size matters here.
+        let phase_for = |n: usize| {
+            let k = 50;
+            let mut rng = ChaCha8Rng::seed_from_u64(1);
+            let pts: Vec<[f64; 2]> = (0..k + n)
+                .map(|_| [rng.random_range(0.0..100.0), rng.random_range(0.0..100.0)])
+                .collect();
+            let m = Euclid::new(pts.clone());
+            let cands = Candidates::planar(&pts, k, 3, 10);
+            let tours: Vec<Vec<u32>> = (0..k)
+                .map(|g| (k + g..k + n).step_by(k).map(|t| t as u32).collect())
+                .collect();
+            let costs = tours
+                .iter()
+                .enumerate()
+                .map(|(g, t)| tour_cost(&m, g, t))
+                .collect();
+            let stop = StopSignal::new();
+            let budget = iterations(&stop, 1000, 1);
+            let phase = Anneal::new(&m, &cands, k, Plan::new(tours, costs, k + n), 0, &budget, 0);
+            phase.sync_every
+        };
+        assert_eq!(phase_for(FAR_SCAN_TASKS), SYNC_EVERY);
+        assert_eq!(phase_for(FAR_SCAN_TASKS + 1), SYNC_EVERY_AT_SCALE);
+    }
+
+    #[test]
     fn the_best_plan_kept_route_by_route_is_a_whole_plan_with_exact_costs() {
         // Two workers and enough iterations for many new bests, syncs and polishes: a route
         // changed but not copied into the best would leave a task twice or a cost stale.
