@@ -1050,14 +1050,10 @@ mod tests {
             let tours: Vec<Vec<u32>> = (0..k)
                 .map(|g| (k + g..k + n).step_by(k).map(|t| t as u32).collect())
                 .collect();
-            let costs = tours
-                .iter()
-                .enumerate()
-                .map(|(g, t)| tour_cost(&m, g, t))
-                .collect();
             let stop = StopSignal::new();
             let budget = iterations(&stop, 1000, 1);
-            let phase = Anneal::new(&m, &cands, k, Plan::new(tours, costs, k + n), 0, &budget, 0);
+            let plan = Plan::measured(&m, tours, k + n);
+            let phase = Anneal::new(&m, &cands, k, plan, 0, &budget, 0);
             phase.sync_every
         };
         assert_eq!(phase_for(FAR_SCAN_TASKS), SYNC_EVERY);

@@ -162,18 +162,7 @@ mod tests {
     use crate::metric::neighbors::Candidates;
     use crate::metric::Euclid;
     use crate::plan::Plan;
-    use crate::tour::tour_cost;
     use rand::SeedableRng;
-
-    /// `tours` as a plan, each route measured.
-    fn measured(m: &Euclid, tours: Vec<Vec<u32>>, nodes: usize) -> Plan {
-        let costs = tours
-            .iter()
-            .enumerate()
-            .map(|(g, t)| tour_cost(m, g, t))
-            .collect();
-        Plan::new(tours, costs, nodes)
-    }
 
     #[test]
     fn at_scale_seeds_come_from_every_route_above_the_target_and_only_from_those() {
@@ -190,7 +179,7 @@ mod tests {
         }
         let m = Euclid::new(pts.clone());
         let cands = Candidates::planar(&pts, k, 2, 4);
-        let plan = measured(&m, tours, pts.len());
+        let plan = Plan::measured(&m, tours, pts.len());
         let mut w = Worker::new(&m, &cands, k, &plan, 7, true);
         // Routes 1 and 3 (costs 18 and 16) are above 12; 0 and 2 are not.
         w.target = 12.0;
@@ -229,7 +218,7 @@ mod tests {
             }
             let m = Euclid::new(pts.clone());
             let cands = Candidates::planar(&pts, k, 2, 8);
-            let plan = measured(&m, tours, pts.len());
+            let plan = Plan::measured(&m, tours, pts.len());
             let mut longest = 0;
             for seed in 0..200 {
                 let mut w = Worker::new(&m, &cands, k, &plan, seed, false);
@@ -263,7 +252,7 @@ mod tests {
         let tours = vec![vec![3, 4], vec![5, 6], vec![7, 8]];
         let m = Euclid::new(pts.clone());
         let cands = Candidates::planar(&pts, k, 3, 1);
-        let plan = measured(&m, tours, pts.len());
+        let plan = Plan::measured(&m, tours, pts.len());
         let touched = |depot_ruin: bool| {
             let mut joined = 0;
             for seed in 0..64 {

@@ -29,6 +29,21 @@ impl Plan {
         plan
     }
 
+    /// `tours` as a plan, each route measured under `m`: how tests build one.
+    #[cfg(test)]
+    pub(crate) fn measured(
+        m: &impl crate::metric::Metric,
+        tours: Vec<Vec<u32>>,
+        nodes: usize,
+    ) -> Plan {
+        let costs = tours
+            .iter()
+            .enumerate()
+            .map(|(g, t)| crate::tour::tour_cost(m, g, t))
+            .collect();
+        Plan::new(tours, costs, nodes)
+    }
+
     /// Refreshes `route_of` and `pos` for the tasks of tour `r`.
     pub fn reindex(&mut self, r: usize) {
         self.reindex_from(r, 0);

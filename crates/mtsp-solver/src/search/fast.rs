@@ -647,12 +647,7 @@ mod tests {
                     .collect()
             })
             .collect();
-        let costs = tours
-            .iter()
-            .enumerate()
-            .map(|(g, t)| tour_cost(m, g, t))
-            .collect();
-        Plan::new(tours, costs, nodes)
+        Plan::measured(m, tours, nodes)
     }
 
     proptest! {
