@@ -37,6 +37,15 @@ pub const WIDE_DEPOTS: usize = 16;
 /// The first round's weight step, as a share of a route's estimated excess over the mean.
 const STEP: f64 = 0.1;
 
+/// Grids of 2 × 2 up to 2^`GRID_LEVELS` a side over the depots (`Balancer::with_grids`).
+const GRID_LEVELS: u32 = 4;
+
+/// Each grid cell's mean excess moves its agents' weights by this many times the round's step.
+/// At 1000 × 100,000 clustered it left the estimates' column means at 16.1–16.9 (1.0: 15.5–16.8;
+/// none: 14.8–16.9) and the plan after 400,000 iterations 0.35% to 1.1% lower on the clustered
+/// and uniform problems (BENCHMARKS.md, "A coarse correction").
+const GRID_STEP: f64 = 3.0;
+
 /// A weighted nearest-depot assignment of every task, and what its rounds need.
 pub struct Balancer<'a, M: Metric> {
     m: &'a M,
@@ -50,6 +59,8 @@ pub struct Balancer<'a, M: Metric> {
     depot_dist: Vec<Vec<f64>>,
     /// `task_dist[t][i]`: from task `t` to its `i`-th neighbour of `cands`.
     task_dist: Vec<Vec<f64>>,
+    /// Per grid (`with_grids`): its number of cells and each agent's cell.
+    grids: Vec<(usize, Vec<u32>)>,
 }
 
 impl<'a, M: Metric> Balancer<'a, M> {
@@ -97,7 +108,42 @@ impl<'a, M: Metric> Balancer<'a, M> {
             weight: vec![0.0; agents],
             depot_dist,
             task_dist,
+            grids: Vec::new(),
         }
+    }
+
+    /// Also moves weights a block at a time: in every round each agent's weight moves by the
+    /// mean excess of the agents in its cell of each grid over the `depots` (plane coordinates,
+    /// one per agent), as well as by its own. Why: one agent's weight moves work about one cell
+    /// a round, and at 1000 depots the plane is 30 cells wide, so over the rounds the estimates
+    /// levelled between neighbours but not across the map (at 1000 × 100,000 clustered, column
+    /// means rising from 14.8 in the west to 16.9 in the east); a block's common weight moves work
+    /// across its border, at every scale in the same rounds.
+    pub fn with_grids(mut self, depots: &[[f64; 2]]) -> Self {
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for p in depots {
+            for c in 0..2 {
+                lo[c] = lo[c].min(p[c]);
+                hi[c] = hi[c].max(p[c]);
+            }
+        }
+        for level in 1..=GRID_LEVELS {
+            let side = 1usize << level;
+            let cell = |p: &[f64; 2], c: usize| {
+                let width = (hi[c] - lo[c]) / side as f64;
+                if width > 0.0 {
+                    (((p[c] - lo[c]) / width) as usize).min(side - 1)
+                } else {
+                    0
+                }
+            };
+            let of = depots
+                .iter()
+                .map(|p| (cell(p, 0) + side * cell(p, 1)) as u32)
+                .collect();
+            self.grids.push((side * side, of));
+        }
+        self
     }
 
     /// Runs `rounds` rounds of reassignment and keeps the best assignment seen.
@@ -110,6 +156,17 @@ impl<'a, M: Metric> Balancer<'a, M> {
             let step = STEP * (1.0 - round as f64 / rounds as f64);
             for (w, &e) in self.weight.iter_mut().zip(&est) {
                 *w += step * (e - mean);
+            }
+            for (cells, of) in &self.grids {
+                let mut excess = vec![(0.0, 0u32); *cells];
+                for (&c, &e) in of.iter().zip(&est) {
+                    excess[c as usize].0 += e - mean;
+                    excess[c as usize].1 += 1;
+                }
+                for (w, &c) in self.weight.iter_mut().zip(of) {
+                    let (sum, count) = excess[c as usize];
+                    *w += GRID_STEP * step * sum / count as f64;
+                }
             }
             let weight = &self.weight;
             let wide = self.wide;
@@ -232,6 +289,47 @@ mod tests {
         };
         let (before, after) = (span(&mut cells), span(&mut balanced));
         assert!(after < 0.7 * before, "{after} vs {before}");
+    }
+
+    #[test]
+    fn grids_level_the_estimates_across_the_plane_where_the_agents_alone_do_not() {
+        // 400 depots uniform on a 100-side square and tasks whose density grows tenfold from
+        // west to east: after the rounds, the eastern half's mean estimate stands further above
+        // the western half's without grids than with them.
+        let (k, n) = (400, 20_000);
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut points: Vec<[f64; 2]> = (0..k)
+            .map(|_| [rng.random::<f64>() * 100.0, rng.random::<f64>() * 100.0])
+            .collect();
+        points.extend((0..n).map(|_| {
+            // Density proportional to 1 + 9x/100: x by inverting its distribution.
+            let u: f64 = rng.random();
+            let x = 100.0 * ((1.0 + 99.0 * u).sqrt() - 1.0) / 9.0;
+            [x, rng.random::<f64>() * 100.0]
+        }));
+        let m = Euclid::new(points.clone());
+        let cands = Candidates::planar(&points, k, 5, 10);
+        let wide = Candidates::planar(&points, k, WIDE_DEPOTS, 0);
+        let cells = nearest_depot_partition(&m, Some(&points), k, n, &cands);
+        let east_over_west = |grids: bool| {
+            let mut balancer = Balancer::new(&m, &cands, &wide, k, &cells);
+            if grids {
+                balancer = balancer.with_grids(&points[..k]);
+            }
+            balancer.run(ROUNDS);
+            let est = balancer.estimate();
+            let half = |east: bool| {
+                let side: Vec<f64> = (0..k)
+                    .filter(|&g| (points[g][0] >= 50.0) == east)
+                    .map(|g| est[g])
+                    .collect();
+                side.iter().sum::<f64>() / side.len() as f64
+            };
+            half(true) - half(false)
+        };
+        let (alone, gridded) = (east_over_west(false), east_over_west(true));
+        assert!(alone > 0.0, "{alone}");
+        assert!(gridded.abs() < 0.5 * alone, "{gridded} against {alone}");
     }
 
     #[test]
