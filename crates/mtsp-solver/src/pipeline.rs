@@ -183,7 +183,7 @@ pub(crate) fn run(
                     // (clustered 1000 × 100,000: 27.418 against 27.441) in half as long again
                     // (27.6 s against 18.6 s), and pays off in the improvement phase.
                     if planar && budgeted {
-                        balancer = balancer.with_grids(&points[..k]);
+                        balancer = balancer.with_grids(&points[..k]).with_trees();
                     }
                     balancer.run(balance::ROUNDS);
                     tours = balancer.cells();

@@ -19,6 +19,16 @@
 //! the same cell, or the depot if nearer) plus the nearest task's way back, O(n · K) per round.
 //! The step
 //! shrinks over the rounds, and the assignment with the least estimated makespan is kept.
+//!
+//! In the plane with a budget (`with_grids`, `with_trees`) the weights also move a block of
+//! agents at a time, and a route is estimated by the minimum spanning tree of its cell instead:
+//! the forest leaves a cell's separate groups of tasks unconnected (each task's nearest
+//! neighbour is in its own group), so a cell that straddles a gap looks as cheap as a compact
+//! one (at 1000 × 100,000 clustered, levelled forests left the built tours anywhere from a
+//! tenth percentile of 23 to a longest of 52). The trees cost about 3 s over the rounds there
+//! on two cores, which the improvement phase repays (BENCHMARKS.md, "Trees in the balancer");
+//! without a budget the passes alone end higher from the trees' start (28.495 against
+//! 27.441), so that path keeps the forests.
 
 use rayon::prelude::*;
 
@@ -36,6 +46,12 @@ pub const WIDE_DEPOTS: usize = 16;
 
 /// The first round's weight step, as a share of a route's estimated excess over the mean.
 const STEP: f64 = 0.1;
+
+/// The first round's step when routes are estimated by their trees (`with_trees`). A tree
+/// weighs more than the forest it contains (at 1000 × 100,000 clustered the mean estimate
+/// ends at 23 against 16.8), so the same share of a larger excess moves the weights further;
+/// there `STEP` itself left the plan after 400,000 iterations at 26.012 and half of it at 25.598.
+const TREE_STEP: f64 = 0.05;
 
 /// Grids of 2 × 2 up to 2^`GRID_LEVELS` a side over the depots (`Balancer::with_grids`).
 const GRID_LEVELS: u32 = 4;
@@ -61,6 +77,8 @@ pub struct Balancer<'a, M: Metric> {
     task_dist: Vec<Vec<f64>>,
     /// Per grid (`with_grids`): its number of cells and each agent's cell.
     grids: Vec<(usize, Vec<u32>)>,
+    /// Whether a route is estimated by its cell's spanning tree (`with_trees`).
+    trees: bool,
 }
 
 impl<'a, M: Metric> Balancer<'a, M> {
@@ -109,7 +127,18 @@ impl<'a, M: Metric> Balancer<'a, M> {
             depot_dist,
             task_dist,
             grids: Vec::new(),
+            trees: false,
         }
+    }
+
+    /// Estimates each route by the minimum spanning tree of its depot and tasks (over the
+    /// candidate edges within the cell and every task's edge to the depot, so it always
+    /// spans) plus the nearest task's way back, rather than by the nearest-neighbour forest,
+    /// which the tree contains (each task's edge towards the depot in the tree is at least its
+    /// cheapest edge): why is in the module's doc.
+    pub fn with_trees(mut self) -> Self {
+        self.trees = true;
+        self
     }
 
     /// Also moves weights a block at a time: in every round each agent's weight moves by the
@@ -153,7 +182,8 @@ impl<'a, M: Metric> Balancer<'a, M> {
         for round in 0..rounds {
             let busy: Vec<f64> = est.iter().copied().filter(|&e| e > 0.0).collect();
             let mean = busy.iter().sum::<f64>() / busy.len().max(1) as f64;
-            let step = STEP * (1.0 - round as f64 / rounds as f64);
+            let first = if self.trees { TREE_STEP } else { STEP };
+            let step = first * (1.0 - round as f64 / rounds as f64);
             for (w, &e) in self.weight.iter_mut().zip(&est) {
                 *w += step * (e - mean);
             }
@@ -204,6 +234,9 @@ impl<'a, M: Metric> Balancer<'a, M> {
     /// Each agent's estimated route length: the nearest-neighbour forest of its tasks rooted at
     /// its depot plus the way back from its nearest task.
     fn estimate(&self) -> Vec<f64> {
+        if self.trees {
+            return self.tree_estimate();
+        }
         let (m, cands, agents, owner) = (self.m, self.cands, self.agents, &self.owner);
         let edge: Vec<(f64, f64)> = (0..owner.len())
             .into_par_iter()
@@ -234,6 +267,71 @@ impl<'a, M: Metric> Balancer<'a, M> {
         }
         load
     }
+
+    /// Each agent's minimum spanning tree of its depot and tasks plus the way back from its
+    /// nearest task (`with_trees`), by Kruskal over the cell's edges, cells in parallel.
+    fn tree_estimate(&self) -> Vec<f64> {
+        let (m, cands, agents, owner) = (self.m, self.cands, self.agents, &self.owner);
+        let mut cells = vec![Vec::new(); agents];
+        let mut pos = vec![0u32; owner.len()];
+        for (t, &g) in owner.iter().enumerate() {
+            pos[t] = cells[g as usize].len() as u32;
+            cells[g as usize].push(t as u32);
+        }
+        cells
+            .par_iter()
+            .enumerate()
+            .map_init(
+                || (Vec::new(), Vec::new()),
+                |(edges, parent): &mut (Vec<(f64, u32, u32)>, Vec<u32>), (g, cell)| {
+                    if cell.is_empty() {
+                        return 0.0;
+                    }
+                    edges.clear();
+                    let root = cell.len() as u32;
+                    let mut back = f64::INFINITY;
+                    for (i, &t) in cell.iter().enumerate() {
+                        let t = t as usize;
+                        let home = m.dist(g, agents + t);
+                        back = back.min(home);
+                        edges.push((home, i as u32, root));
+                        for (&u, &d) in cands.tasks(agents + t).iter().zip(&self.task_dist[t]) {
+                            let u = u as usize - agents;
+                            if owner[u] as usize == g {
+                                edges.push((d, i as u32, pos[u]));
+                            }
+                        }
+                    }
+                    edges.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+                    parent.clear();
+                    parent.extend(0..=root);
+                    let (mut sum, mut joined) = (0.0, 0usize);
+                    for &(d, a, b) in edges.iter() {
+                        let (ra, rb) = (find(parent, a), find(parent, b));
+                        if ra != rb {
+                            parent[ra as usize] = rb;
+                            sum += d;
+                            joined += 1;
+                            if joined == cell.len() {
+                                break;
+                            }
+                        }
+                    }
+                    sum + back
+                },
+            )
+            .collect()
+    }
+}
+
+/// The root of `x`'s set, halving the path on the way.
+fn find(parent: &mut [u32], mut x: u32) -> u32 {
+    while parent[x as usize] != x {
+        let up = parent[parent[x as usize] as usize];
+        parent[x as usize] = up;
+        x = up;
+    }
+    x
 }
 
 /// The largest of `v` (0 if empty).
@@ -333,6 +431,35 @@ mod tests {
     }
 
     #[test]
+    fn a_tree_prices_the_way_between_groups_of_a_cell_that_the_forest_leaves_out() {
+        // One agent at the origin with two tight groups of tasks, 10 east and 10 north: the
+        // tour crosses to both (about 34), each task's nearest neighbour is in its own group.
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let mut points = vec![[0.0, 0.0]];
+        for centre in [[10.0, 0.0], [0.0, 10.0]] {
+            points.extend((0..20).map(|_| {
+                [
+                    centre[0] + 0.5 * rng.random::<f64>(),
+                    centre[1] + 0.5 * rng.random::<f64>(),
+                ]
+            }));
+        }
+        let (k, n) = (1, 40);
+        let m = Euclid::new(points.clone());
+        let cands = Candidates::planar(&points, k, 1, 10);
+        let wide = Candidates::planar(&points, k, 1, 0);
+        let mut cells = vec![(1..=n as u32).collect::<Vec<u32>>()];
+        let tour = optimize_all(&m, &cands, &mut cells, k + n, Depth::Quick)[0];
+        let forest = Balancer::new(&m, &cands, &wide, k, &cells).estimate()[0];
+        let tree = Balancer::new(&m, &cands, &wide, k, &cells)
+            .with_trees()
+            .estimate()[0];
+        assert!(tour > 30.0, "{tour}");
+        assert!(forest < 0.5 * tour, "{forest} against {tour}");
+        assert!(tree > 0.8 * tour && tree <= tour, "{tree} against {tour}");
+    }
+
+    #[test]
     fn balancing_is_deterministic() {
         let (k, n) = (20, 600);
         let points = clustered(k, n);
@@ -340,11 +467,15 @@ mod tests {
         let cands = Candidates::planar(&points, k, 5, 10);
         let wide = Candidates::planar(&points, k, WIDE_DEPOTS, 0);
         let cells = nearest_depot_partition(&m, Some(&points), k, n, &cands);
-        let run = || {
+        let run = |trees: bool| {
             let mut balancer = Balancer::new(&m, &cands, &wide, k, &cells);
+            if trees {
+                balancer = balancer.with_grids(&points[..k]).with_trees();
+            }
             balancer.run(ROUNDS);
             balancer.cells()
         };
-        assert_eq!(run(), run());
+        assert_eq!(run(false), run(false));
+        assert_eq!(run(true), run(true));
     }
 }
