@@ -297,7 +297,9 @@ impl<'a, M: Metric> Balancer<'a, M> {
                         edges.push((home, i as u32, root));
                         for (&u, &d) in cands.tasks(agents + t).iter().zip(&self.task_dist[t]) {
                             let u = u as usize - agents;
-                            if owner[u] as usize == g {
+                            // An edge both ends list is taken once, from its lower end.
+                            let listed = || cands.tasks(agents + u).contains(&((agents + t) as u32));
+                            if owner[u] as usize == g && (u > t || !listed()) {
                                 edges.push((d, i as u32, pos[u]));
                             }
                         }
