@@ -63,13 +63,14 @@ const GRID_LEVELS: u32 = 4;
 const GRID_STEP: f64 = 3.0;
 
 /// A weighted nearest-depot assignment of every task, and what its rounds need.
-pub struct Balancer<'a, M: Metric> {
-    m: &'a M,
+pub struct Balancer<'a> {
     cands: &'a Candidates,
     wide: &'a Candidates,
     agents: usize,
     /// Each task's agent.
     owner: Vec<u32>,
+    /// Each task's distance from its agent's depot.
+    home: Vec<f64>,
     weight: Vec<f64>,
     /// `depot_dist[t][i]`: from task `t`'s `i`-th depot of `wide` to it.
     depot_dist: Vec<Vec<f64>>,
@@ -79,18 +80,21 @@ pub struct Balancer<'a, M: Metric> {
     grids: Vec<(usize, Vec<u32>)>,
     /// Whether a route is estimated by its cell's spanning tree (`with_trees`).
     trees: bool,
+    /// Per task (`with_trees`), its candidate edges `(other task, length)`, an edge both ends
+    /// list kept at its lower end only.
+    tree_edges: Vec<Vec<(u32, f64)>>,
 }
 
-impl<'a, M: Metric> Balancer<'a, M> {
+impl<'a> Balancer<'a> {
     /// Starts from `cells` (each agent's task nodes); a task may move to any depot `wide` lists
     /// for it, and is priced against the neighbours `cands` lists.
-    pub fn new(
-        m: &'a M,
+    pub fn new<M: Metric>(
+        m: &M,
         cands: &'a Candidates,
         wide: &'a Candidates,
         agents: usize,
         cells: &[Vec<u32>],
-    ) -> Balancer<'a, M> {
+    ) -> Balancer<'a> {
         let n: usize = cells.iter().map(Vec::len).sum();
         let mut owner = vec![0u32; n];
         for (g, cell) in cells.iter().enumerate() {
@@ -117,17 +121,23 @@ impl<'a, M: Metric> Balancer<'a, M> {
                     .collect()
             })
             .collect();
+        let home = owner
+            .par_iter()
+            .enumerate()
+            .map(|(t, &g)| m.dist(g as usize, agents + t))
+            .collect();
         Balancer {
-            m,
             cands,
             wide,
             agents,
             owner,
+            home,
             weight: vec![0.0; agents],
             depot_dist,
             task_dist,
             grids: Vec::new(),
             trees: false,
+            tree_edges: Vec::new(),
         }
     }
 
@@ -137,6 +147,21 @@ impl<'a, M: Metric> Balancer<'a, M> {
     /// which the tree contains (each task's edge towards the depot in the tree is at least its
     /// cheapest edge): why is in the module's doc.
     pub fn with_trees(mut self) -> Self {
+        let (cands, agents) = (self.cands, self.agents);
+        self.tree_edges = (0..self.owner.len())
+            .into_par_iter()
+            .map(|t| {
+                let lists = |u: usize| cands.tasks(agents + u).contains(&((agents + t) as u32));
+                cands
+                    .tasks(agents + t)
+                    .iter()
+                    .zip(&self.task_dist[t])
+                    .map(|(&u, &d)| (u as usize - agents, d))
+                    .filter(|&(u, _)| u > t || !lists(u))
+                    .map(|(u, d)| (u as u32, d))
+                    .collect()
+            })
+            .collect();
         self.trees = true;
         self
     }
@@ -201,19 +226,19 @@ impl<'a, M: Metric> Balancer<'a, M> {
             let weight = &self.weight;
             let wide = self.wide;
             let depot_dist = &self.depot_dist;
-            self.owner = (0..self.owner.len())
+            (self.owner, self.home) = (0..self.owner.len())
                 .into_par_iter()
                 .map(|t| {
-                    let mut pick = (f64::INFINITY, 0u32);
+                    let mut pick = (f64::INFINITY, 0u32, 0.0);
                     for (&g, &d) in wide.depots(t).iter().zip(&depot_dist[t]) {
                         let c = d + weight[g as usize];
                         if c < pick.0 {
-                            pick = (c, g);
+                            pick = (c, g, d);
                         }
                     }
-                    pick.1
+                    (pick.1, pick.2)
                 })
-                .collect();
+                .unzip();
             est = self.estimate();
             if max(&est) < best.0 {
                 best = (max(&est), self.owner.clone());
@@ -237,12 +262,12 @@ impl<'a, M: Metric> Balancer<'a, M> {
         if self.trees {
             return self.tree_estimate();
         }
-        let (m, cands, agents, owner) = (self.m, self.cands, self.agents, &self.owner);
+        let (cands, agents, owner) = (self.cands, self.agents, &self.owner);
         let edge: Vec<(f64, f64)> = (0..owner.len())
             .into_par_iter()
             .map(|t| {
                 let g = owner[t] as usize;
-                let home = m.dist(g, agents + t);
+                let home = self.home[t];
                 let near = cands
                     .tasks(agents + t)
                     .iter()
@@ -271,7 +296,7 @@ impl<'a, M: Metric> Balancer<'a, M> {
     /// Each agent's minimum spanning tree of its depot and tasks plus the way back from its
     /// nearest task (`with_trees`), by Kruskal over the cell's edges, cells in parallel.
     fn tree_estimate(&self) -> Vec<f64> {
-        let (m, cands, agents, owner) = (self.m, self.cands, self.agents, &self.owner);
+        let (agents, owner) = (self.agents, &self.owner);
         let mut cells = vec![Vec::new(); agents];
         let mut pos = vec![0u32; owner.len()];
         for (t, &g) in owner.iter().enumerate() {
@@ -292,15 +317,12 @@ impl<'a, M: Metric> Balancer<'a, M> {
                     let mut back = f64::INFINITY;
                     for (i, &t) in cell.iter().enumerate() {
                         let t = t as usize;
-                        let home = m.dist(g, agents + t);
+                        let home = self.home[t];
                         back = back.min(home);
                         edges.push((home, i as u32, root));
-                        for (&u, &d) in cands.tasks(agents + t).iter().zip(&self.task_dist[t]) {
-                            let u = u as usize - agents;
-                            // An edge both ends list is taken once, from its lower end.
-                            let listed = || cands.tasks(agents + u).contains(&((agents + t) as u32));
-                            if owner[u] as usize == g && (u > t || !listed()) {
-                                edges.push((d, i as u32, pos[u]));
+                        for &(u, d) in &self.tree_edges[t] {
+                            if owner[u as usize] as usize == g {
+                                edges.push((d, i as u32, pos[u as usize]));
                             }
                         }
                     }
