@@ -25,7 +25,7 @@
 //! the forest leaves a cell's separate groups of tasks unconnected (each task's nearest
 //! neighbour is in its own group), so a cell that straddles a gap looks as cheap as a compact
 //! one (at 1000 × 100,000 clustered, levelled forests left the built tours anywhere from a
-//! tenth percentile of 23 to a longest of 52). The trees cost about 3 s over the rounds there
+//! tenth percentile of 23 to a longest of 52). The trees cost about 2.5 s over the rounds there
 //! on two cores, which the improvement phase repays (BENCHMARKS.md, "Trees in the balancer");
 //! without a budget the passes alone end higher from the trees' start (28.495 against
 //! 27.441), so that path keeps the forests.
