@@ -203,7 +203,7 @@ impl<'a> Balancer<'a> {
     /// Runs `rounds` rounds of reassignment and keeps the best assignment seen.
     pub fn run(&mut self, rounds: usize) {
         let mut est = self.estimate();
-        let mut best = (max(&est), self.owner.clone());
+        let mut best = (max(&est), self.owner.clone(), self.home.clone());
         for round in 0..rounds {
             let busy: Vec<f64> = est.iter().copied().filter(|&e| e > 0.0).collect();
             let mean = busy.iter().sum::<f64>() / busy.len().max(1) as f64;
@@ -241,10 +241,10 @@ impl<'a> Balancer<'a> {
                 .unzip();
             est = self.estimate();
             if max(&est) < best.0 {
-                best = (max(&est), self.owner.clone());
+                best = (max(&est), self.owner.clone(), self.home.clone());
             }
         }
-        self.owner = best.1;
+        (self.owner, self.home) = (best.1, best.2);
     }
 
     /// Each agent's task nodes, in ascending order.
@@ -501,5 +501,36 @@ mod tests {
         };
         assert_eq!(run(false), run(false));
         assert_eq!(run(true), run(true));
+    }
+
+    #[test]
+    fn after_the_rounds_the_estimates_are_those_of_the_cells_handed_over() {
+        // The rounds keep the best assignment seen, not the last: what they keep of each task
+        // (its agent, its way home) must agree, or a later estimate prices another plan.
+        let (k, n) = (20, 600);
+        let points = clustered(k, n);
+        let m = Euclid::new(points.clone());
+        let cands = Candidates::planar(&points, k, 5, 10);
+        let wide = Candidates::planar(&points, k, WIDE_DEPOTS, 0);
+        let cells = nearest_depot_partition(&m, Some(&points), k, n, &cands);
+        for trees in [false, true] {
+            let build = |cells: &[Vec<u32>]| {
+                let balancer = Balancer::new(&m, &cands, &wide, k, cells);
+                if trees {
+                    balancer.with_trees()
+                } else {
+                    balancer
+                }
+            };
+            let mut balancer = build(&cells);
+            balancer.run(ROUNDS);
+            let handed = balancer.cells();
+            assert_ne!(handed, cells);
+            assert_eq!(
+                balancer.estimate(),
+                build(&handed).estimate(),
+                "trees: {trees}"
+            );
+        }
     }
 }
