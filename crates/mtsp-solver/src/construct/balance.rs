@@ -484,7 +484,7 @@ mod tests {
     }
 
     #[test]
-    fn balancing_is_deterministic() {
+    fn balancing_is_deterministic_and_its_estimates_are_those_of_the_cells_it_hands_over() {
         let (k, n) = (20, 600);
         let points = clustered(k, n);
         let m = Euclid::new(points.clone());
@@ -501,18 +501,8 @@ mod tests {
         };
         assert_eq!(run(false), run(false));
         assert_eq!(run(true), run(true));
-    }
-
-    #[test]
-    fn after_the_rounds_the_estimates_are_those_of_the_cells_handed_over() {
         // The rounds keep the best assignment seen, not the last: what they keep of each task
         // (its agent, its way home) must agree, or a later estimate prices another plan.
-        let (k, n) = (20, 600);
-        let points = clustered(k, n);
-        let m = Euclid::new(points.clone());
-        let cands = Candidates::planar(&points, k, 5, 10);
-        let wide = Candidates::planar(&points, k, WIDE_DEPOTS, 0);
-        let cells = nearest_depot_partition(&m, Some(&points), k, n, &cands);
         for trees in [false, true] {
             let build = |cells: &[Vec<u32>]| {
                 let balancer = Balancer::new(&m, &cands, &wide, k, cells);
