@@ -7,7 +7,8 @@
 //! every route over a target just below the best makespan, plus a small weight on the total:
 //! unlike the makespan itself it gives every route above the target a gradient, which is what
 //! gets the search off the plateau where only the longest route counts. The incumbent is still
-//! judged by the true lexicographic (max, total).
+//! judged by the true lexicographic (max, total). Beyond `FAR_SCAN_TASKS` the score also has a
+//! load term with a slope below the target (`LOAD_WEIGHT`).
 
 mod recreate;
 mod ruin;
@@ -49,6 +50,20 @@ const TARGET_GAP: f64 = 0.01;
 
 /// The weight of the total length in the score, against the excess over the target.
 const TOTAL_WEIGHT: f64 = 0.01;
+
+/// Beyond `FAR_SCAN_TASKS` every route also scores `LOAD_WEIGHT · target · (c / target)^p / p`
+/// (p = `LOAD_POWER`), whose slope is `LOAD_WEIGHT` at the target and falls to two fifths of it at
+/// 0.9 of the target and to nothing at half. The excess alone is flat below the target, so with
+/// 1000 routes a route at 0.95 of the makespan has no reason to hand work to a neighbour at 0.6:
+/// work leaves the routes at the makespan only into the routes just below it, and the agents
+/// far from the tasks stay short (on the clustered 1000 × 100,000 problem a tenth of the routes
+/// end below 0.65 of the makespan). With the term, any step from a heavier route to a lighter
+/// one lowers the score, so work drifts down the slope towards them. On that problem with
+/// 400,000 iterations on one thread the makespan ends 0.3% to 1.1% lower on seven problems and
+/// seeds and the total 1.5% to 2.5% lower (BENCHMARKS.md, "A load term at scale"); weights 0.1
+/// and 0.5 and powers 5 and 20 ended higher.
+const LOAD_WEIGHT: f64 = 0.2;
+const LOAD_POWER: i32 = 10;
 
 /// Start and end temperatures, as fractions of the starting makespan.
 const TEMPERATURE_START: f64 = 0.1;
@@ -115,6 +130,8 @@ pub(super) struct Worker<'a, M: Metric> {
     /// shared depot every agent is a candidate and the lists name arbitrary routes.
     depot_ruin: bool,
     target: f64,
+    /// `LOAD_WEIGHT` at scale, else 0 (no load term).
+    load_weight: f64,
     score: f64,
     best: (Vec<Vec<u32>>, Vec<f64>),
     best_objective: Objective,
@@ -154,6 +171,11 @@ impl<'a, M: Metric> Worker<'a, M> {
             far_scan: nodes - agents <= FAR_SCAN_TASKS,
             depot_ruin,
             target: 0.0,
+            load_weight: if nodes - agents > FAR_SCAN_TASKS {
+                LOAD_WEIGHT
+            } else {
+                0.0
+            },
             score: 0.0,
             best: (plan.tours.clone(), plan.loads.costs().to_vec()),
             best_objective: plan.loads.objective(),
@@ -216,7 +238,13 @@ impl<'a, M: Metric> Worker<'a, M> {
 
     #[inline]
     fn route_score(&self, cost: f64) -> f64 {
-        (cost - self.target).max(0.0) + TOTAL_WEIGHT * cost
+        (cost - self.target).max(0.0) + TOTAL_WEIGHT * cost + self.load(cost)
+    }
+
+    /// The load term of a route of length `cost` (`LOAD_WEIGHT`).
+    #[inline]
+    pub(super) fn load(&self, cost: f64) -> f64 {
+        load_price(self.load_weight, self.target, cost)
     }
 
     pub(super) fn saved_index(&self, r: usize) -> Option<usize> {
@@ -304,6 +332,15 @@ impl<'a, M: Metric> Worker<'a, M> {
             }
         }
     }
+}
+
+/// `weight · target · (cost / target)^LOAD_POWER / LOAD_POWER`: convex and rising, with slope
+/// `weight` at the target; 0 when `weight` is.
+fn load_price(weight: f64, target: f64, cost: f64) -> f64 {
+    if weight == 0.0 || target <= 0.0 {
+        return 0.0;
+    }
+    weight * target * (cost / target).powi(LOAD_POWER) / LOAD_POWER as f64
 }
 
 fn empty_routes(plan: &Plan) -> std::collections::BTreeSet<u32> {
@@ -852,6 +889,48 @@ mod tests {
         let mut tours = nearest_depot_partition(&m, Some(&pts), k, n, &cands);
         let costs = optimize_all(&m, &cands, &mut tours, k + n, Depth::Deep);
         (m, cands, Plan::new(tours, costs, k + n))
+    }
+
+    #[test]
+    fn the_load_term_prices_a_step_from_a_heavy_route_to_a_light_one_as_a_gain() {
+        let (w, t) = (LOAD_WEIGHT, 20.0);
+        assert_eq!(load_price(0.0, t, 19.0), 0.0);
+        // Its slope at the target is the weight, and much smaller well below it.
+        let slope = |c: f64| (load_price(w, t, c + 1e-6) - load_price(w, t, c - 1e-6)) / 2e-6;
+        assert!((slope(t) - w).abs() < 1e-6, "{}", slope(t));
+        assert!(slope(0.9 * t) < 0.5 * w && slope(0.5 * t) < 0.01 * w);
+        // A unit of work from a route at 0.95 of the target to one at 0.6 lowers the sum, even
+        // if the light route pays half as much again for it; the excess alone is flat there.
+        let sum = |a: f64, b: f64| load_price(w, t, a) + load_price(w, t, b);
+        assert!(sum(0.95 * t - 1.0, 0.6 * t + 1.5) < sum(0.95 * t, 0.6 * t));
+        // Convex: levelling two routes of one total lowers it.
+        assert!(sum(16.0, 16.0) < sum(18.0, 14.0));
+    }
+
+    #[test]
+    fn only_problems_beyond_the_far_scan_size_have_a_load_term() {
+        for (k, n, weight) in [(20, 400, 0.0), (50, FAR_SCAN_TASKS + 1, LOAD_WEIGHT)] {
+            let (m, cands, plan) = partitioned(k, n, 3);
+            let w = Worker::new(&m, &cands, k, &plan, 1, true);
+            assert_eq!(w.load_weight, weight);
+            let expected: f64 = plan
+                .loads
+                .costs()
+                .iter()
+                .map(|&c| (c - w.target).max(0.0) + TOTAL_WEIGHT * c)
+                .sum::<f64>()
+                + plan
+                    .loads
+                    .costs()
+                    .iter()
+                    .map(|&c| load_price(weight, w.target, c))
+                    .sum::<f64>();
+            assert!(
+                (w.score - expected).abs() < 1e-9 * expected,
+                "{} {expected}",
+                w.score
+            );
+        }
     }
 
     /// A budget of `iterations` on two threads, separate depots, no bound.

@@ -14,6 +14,13 @@ const BLINK: f64 = 0.01;
 /// The price of one unit of route length above the target, against one unit of total.
 const EXCESS_WEIGHT: f64 = 10.0;
 
+/// The load term's weight in an insertion's price, against its weight in the score (at scale
+/// only: `Worker::load` is 0 below `FAR_SCAN_TASKS`). At 5 a task goes to a route at the target
+/// rather than to one at half of it only if its detour there is under half of the other's; the acceptance
+/// alone (1) rarely gets the lighter route offered, and 10 or 20 ended higher (BENCHMARKS.md,
+/// "A load term at scale").
+const LOAD_IN_RECREATE: f64 = 5.0;
+
 /// Tours longer than this are priced only next to the task's nearest tasks.
 const FULL_SCAN_MAX: usize = 48;
 
@@ -75,7 +82,9 @@ impl<M: Metric> Worker<'_, M> {
             let g = self.targets[i] as usize;
             if let Some((q, delta)) = self.cheapest(rng, g, t) {
                 let length = self.plan.loads.cost(g) + delta;
-                let score = delta + EXCESS_WEIGHT * (length - target).max(0.0);
+                let score = delta
+                    + EXCESS_WEIGHT * (length - target).max(0.0)
+                    + LOAD_IN_RECREATE * (self.load(length) - self.load(self.plan.loads.cost(g)));
                 if best.is_none_or(|b| score < b.0) {
                     best = Some((score, g, q, length));
                 }
