@@ -58,10 +58,11 @@ const TOTAL_WEIGHT: f64 = 0.01;
 /// work leaves the routes at the makespan only into the routes just below it, and the agents
 /// far from the tasks stay short (on the clustered 1000 × 100,000 problem a tenth of the routes
 /// end below 0.65 of the makespan). With the term, any step from a heavier route to a lighter
-/// one lowers the score, so work drifts down the slope towards them. On that problem with
-/// 400,000 iterations on one thread the makespan ends 0.3% to 1.1% lower on seven problems and
-/// seeds and the total 1.5% to 2.5% lower (BENCHMARKS.md, "A load term at scale"); weights 0.1
-/// and 0.5 and powers 5 and 20 ended higher.
+/// one lowers the score, so work drifts down the slope towards them. With 400,000 iterations
+/// on one thread, on nine problems and seeds of 50,000 and 100,000 tasks (clustered and
+/// uniform), the makespan ends 0.3% to 1.1% lower and the total 0.6% to 1.8% lower
+/// (BENCHMARKS.md, "A load term at scale"); weights 0.1 and 0.5 and powers 5, 14 and 20 ended
+/// higher.
 const LOAD_WEIGHT: f64 = 0.2;
 const LOAD_POWER: i32 = 10;
 
