@@ -15,10 +15,10 @@ const BLINK: f64 = 0.01;
 const EXCESS_WEIGHT: f64 = 10.0;
 
 /// The load term's weight in an insertion's price, against its weight in the score (at scale
-/// only: `Worker::load` is 0 below `FAR_SCAN_TASKS`). At 5 a task goes to a route at the target
-/// rather than to one at half of it only if its detour there is under half of the other's; the acceptance
-/// alone (1) rarely gets the lighter route offered, and 10 or 20 ended higher (BENCHMARKS.md,
-/// "A load term at scale").
+/// only: `Worker::load` is 0 below `FAR_SCAN_TASKS`). The acceptance alone cannot make a light
+/// route take a task that recreate never puts there; at 5 a task goes to a route at the target
+/// rather than to one at half of it only if its detour there is under half of the other's.
+/// Factors 10 and 20 ended higher (BENCHMARKS.md, "A load term at scale").
 const LOAD_IN_RECREATE: f64 = 5.0;
 
 /// Tours longer than this are priced only next to the task's nearest tasks.
