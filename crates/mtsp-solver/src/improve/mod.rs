@@ -156,6 +156,7 @@ impl<'a, M: Metric> Worker<'a, M> {
         depot_ruin: bool,
     ) -> Worker<'a, M> {
         let nodes = plan.route_of.len();
+        let far_scan = nodes - agents <= FAR_SCAN_TASKS;
         let mut w = Worker {
             m,
             cands,
@@ -169,14 +170,10 @@ impl<'a, M: Metric> Worker<'a, M> {
             targets: Vec::new(),
             empty: Default::default(),
             rng: ChaCha8Rng::seed_from_u64(seed),
-            far_scan: nodes - agents <= FAR_SCAN_TASKS,
+            far_scan,
             depot_ruin,
             target: 0.0,
-            load_weight: if nodes - agents > FAR_SCAN_TASKS {
-                LOAD_WEIGHT
-            } else {
-                0.0
-            },
+            load_weight: if far_scan { 0.0 } else { LOAD_WEIGHT },
             score: 0.0,
             best: (plan.tours.clone(), plan.loads.costs().to_vec()),
             best_objective: plan.loads.objective(),
