@@ -1545,8 +1545,9 @@ components:
             sum of their cheapest round trips plus the minimum spanning tree of the tasks without
             its j − 1 heaviest edges, shared among them; at least MSF / k) and, where the triangle inequality holds
             (Euclidean, geographic, exact obstacle paths), 2 × the distance from the farthest task
-            to its nearest depot, and on the plane and the sphere the same for clusters of tasks
-            (the agents serving a cluster each cross to it and back and share its spanning tree). Absent only when a stop came before the distances existed.
+            to its nearest depot, and on the plane and the sphere the same for clusters and for
+            balls of tasks (the agents serving one each cross to it and back and share its
+            spanning tree). Absent only when a stop came before the distances existed.
           example: 5.89
         gap:
           type: number

@@ -76,7 +76,8 @@
 //! O(n log n) in practice and exact, with no claim about which graph contains the tree. Tables
 //! (caller matrices, obstacle paths) use Prim's O(N²) on the table itself, whose size is capped.
 //! The tasks' own tree is found the same way, beside the agents' ends; the regions reuse it, with
-//! one k-d tree per cluster tried and a nearest-task query per agent.
+//! one k-d tree per cluster tried and a nearest-task query per agent; the balls are ranked by an
+//! estimate from the same tree, and the best few get their own Borůvka run.
 
 mod boruvka;
 mod regions;
@@ -123,7 +124,9 @@ pub(crate) fn lower_bound(
         || Paths::new(m, &points, k, n),
     );
     let regions = match points {
-        Points::Spatial(p) if triangle => regions::bound(m, p, k, &paths.tree),
+        Points::Spatial(p) if triangle => {
+            regions::bound(m, p, k, &paths.tree).max(regions::balls(m, p, k, &paths.tree))
+        }
         _ => 0.0,
     };
     forest_bound(m, &points, &ends, &paths, k, n)
@@ -578,6 +581,114 @@ mod tests {
             above > 30,
             "the region bound beat the round trip {above} times"
         );
+    }
+
+    #[test]
+    fn the_ball_bound_never_exceeds_the_optimum_of_tiny_problems_on_the_plane_and_sphere() {
+        // Depots spread wide, tasks in one or two tight clusters: where a ball's bound is above
+        // the round trip it is the one being checked.
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let mut above = 0;
+        for case in 0..300 {
+            let k = rng.random_range(1..4);
+            let n = rng.random_range(2..7);
+            let sphere = case % 3 == 2;
+            let (side, spread) = if sphere { (60.0, 4.0) } else { (40.0, 1.5) };
+            let centres = [
+                [rng.random_range(0.0..side), rng.random_range(0.0..side)],
+                [rng.random_range(0.0..side), rng.random_range(0.0..side)],
+            ];
+            let pts: Vec<[f64; 2]> = (0..k + n)
+                .map(|i| {
+                    if i < k {
+                        [rng.random_range(0.0..side), rng.random_range(0.0..side)]
+                    } else {
+                        let c = centres[i % (1 + case % 2)];
+                        [
+                            c[0] + rng.random_range(-spread..spread),
+                            c[1] + rng.random_range(-spread..spread),
+                        ]
+                    }
+                })
+                .collect();
+            let (ball, opt, round_trip) = if sphere {
+                let g = Geographic::new(&pts);
+                let spatial = g.unit_vectors();
+                let tree = Paths::new(&g, &Points::Spatial(&spatial), k, n).tree;
+                (
+                    regions::balls(&g, &spatial, k, &tree),
+                    brute_force_makespan(&g, k, n),
+                    farthest_round_trip(&g, k, n),
+                )
+            } else {
+                let m = Euclid::new(pts.clone());
+                let spatial = plane(&pts);
+                let tree = Paths::new(&m, &Points::Spatial(&spatial), k, n).tree;
+                (
+                    regions::balls(&m, &spatial, k, &tree),
+                    brute_force_makespan(&m, k, n),
+                    farthest_round_trip(&m, k, n),
+                )
+            };
+            assert!(
+                ball <= opt * (1.0 + 1e-12),
+                "case {case}: ball bound {ball} > optimum {opt}"
+            );
+            if ball > round_trip * (1.0 + 1e-9) {
+                above += 1;
+            }
+        }
+        assert!(
+            above > 30,
+            "the ball bound beat the round trip {above} times"
+        );
+    }
+
+    #[test]
+    fn a_ball_over_a_dense_part_of_the_map_beats_every_cluster_and_stays_below_a_plan() {
+        // 100 depots over a 100 × 100 square and 8000 tasks around 16 random centres with a
+        // spread of 4, as `mtsp gen --layout clustered` draws them: the clusters overlap, so
+        // no cut of the tasks' tree isolates a dense part with few depots around it.
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let (k, n) = (100, 8000);
+        let mut square = || [rng.random_range(0.0..100.0), rng.random_range(0.0..100.0)];
+        let mut pts: Vec<[f64; 2]> = (0..k).map(|_| square()).collect();
+        let centres: Vec<[f64; 2]> = (0..16).map(|_| square()).collect();
+        for _ in 0..n {
+            let c = centres[rng.random_range(0..centres.len())];
+            let (a, r) = (
+                rng.random_range(0.0..std::f64::consts::TAU),
+                4.0 * (-2.0 * rng.random_range(f64::MIN_POSITIVE..1.0).ln()).sqrt(),
+            );
+            pts.push([
+                (c[0] + r * a.cos()).clamp(0.0, 100.0),
+                (c[1] + r * a.sin()).clamp(0.0, 100.0),
+            ]);
+        }
+        let m = Euclid::new(pts.clone());
+        let spatial = plane(&pts);
+        let tree = Paths::new(&m, &Points::Spatial(&spatial), k, n).tree;
+        let ball = regions::balls(&m, &spatial, k, &tree);
+        let clusters = regions::bound(&m, &spatial, k, &tree);
+        let lb = bound_on(&m, Some(&spatial), k, n, true);
+        assert!(ball > 1.02 * clusters, "ball {ball}, clusters {clusters}");
+        assert!(
+            close(lb, lb.max(ball)),
+            "the bound {lb} takes the ball's {ball}"
+        );
+        // A plan: every task to its nearest depot, each route polished.
+        let cands = Candidates::planar(&pts, k, 3, 8);
+        let mut tours =
+            crate::construct::partition::nearest_depot_partition(&m, Some(&pts), k, n, &cands);
+        let costs = crate::tour::all::optimize_all(
+            &m,
+            &cands,
+            &mut tours,
+            k + n,
+            crate::tour::all::Depth::Deep,
+        );
+        let plan = costs.iter().copied().fold(0.0, f64::max);
+        assert!(lb <= plan, "bound {lb}, a plan {plan}");
     }
 
     #[test]

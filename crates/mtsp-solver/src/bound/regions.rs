@@ -16,13 +16,14 @@
 //! with `c_(1) ≤ c_(2) ≤ …` the agents' distances to R in order. Any R gives a valid bound; the
 //! ones tried are the single-linkage clusters of the tasks (the components of their minimum
 //! spanning tree once its heaviest edges are cut), whose own trees are the parts of the tasks'
-//! tree inside them, at levels of `2 … 4k` clusters, the largest of each level. A single task
-//! is the round-trip bound.
+//! tree inside them, at levels of `2 … 4k` clusters, the largest of each level; and balls of
+//! tasks around sampled tasks (`balls`), each with a tree of its own. A single task is the
+//! round-trip bound.
 
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use rayon::prelude::*;
 
-use super::boruvka::UnionFind;
+use super::boruvka::{self, UnionFind};
 use super::weight;
 use crate::metric::Metric;
 
@@ -90,6 +91,131 @@ pub(super) fn bound(m: &impl Metric, p: &[[f64; 3]], k: usize, tree: &[(u32, u32
     best
 }
 
+/// Ball centres tried: tasks at an even stride through the task list (so mostly where tasks are
+/// dense, which is where a ball's bound is strong).
+const BALL_CENTRES: usize = 256;
+
+/// The balls' radii, as fractions of the tasks' extent (the longest side of their bounding box).
+const BALL_RADII: [f64; 4] = [0.1, 0.15, 0.25, 0.35];
+
+/// How many of the balls with the highest estimates get their own exact tree.
+const BALLS_EXACT: usize = 6;
+
+/// The best region bound over balls of tasks (those within a radius of a centre). Single-linkage
+/// clusters are where the tasks' density breaks; the bound is also strong on a dense part of the
+/// map with few depots around it, which a cluster level may cut in pieces or merge with sparse
+/// surroundings (on the clustered 1000 × 100,000 problem the best ball is 2.6% above the best
+/// cluster). Any set of tasks gives a valid bound, but each needs its own minimum spanning tree:
+/// every ball is first estimated from the tasks' tree `tree` (its edges inside the ball, which
+/// may miss links that leave it, and the agents' distances to the ball's sphere, not to its
+/// tasks), and only the highest estimates get their exact tree and distances.
+pub(super) fn balls(m: &impl Metric, p: &[[f64; 3]], k: usize, tree: &[(u32, u32, f64)]) -> f64 {
+    let tasks = &p[k..];
+    let n = tasks.len();
+    if n < 2 {
+        return 0.0;
+    }
+    let extent = (0..3)
+        .map(|axis| {
+            let (lo, hi) = tasks
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), t| {
+                    (lo.min(t[axis]), hi.max(t[axis]))
+                });
+            hi - lo
+        })
+        .fold(0.0, f64::max);
+    if extent <= 0.0 {
+        return 0.0;
+    }
+    // The tree's edges by their lower end, so a ball collects its inner edges in O(ball).
+    let mut first = vec![0usize; n + 1];
+    for e in tree {
+        first[e.0.min(e.1) as usize + 1] += 1;
+    }
+    for t in 0..n {
+        first[t + 1] += first[t];
+    }
+    let mut fill = first.clone();
+    let mut by_lower = vec![(0u32, 0.0); tree.len()];
+    for e in tree {
+        let lower = e.0.min(e.1) as usize;
+        by_lower[fill[lower]] = (e.0.max(e.1), e.2);
+        fill[lower] += 1;
+    }
+    let index: ImmutableKdTree<f64, 3> = ImmutableKdTree::new_from_slice(tasks);
+    let candidates: Vec<([f64; 3], f64)> = (0..n)
+        .step_by(n.div_ceil(BALL_CENTRES))
+        .flat_map(|c| BALL_RADII.map(|f| (tasks[c], f * extent)))
+        .collect();
+    let members = |&(centre, radius): &([f64; 3], f64)| -> Vec<u32> {
+        index
+            .within_unsorted::<SquaredEuclidean>(&centre, radius * radius)
+            .iter()
+            .map(|x| x.item as u32)
+            .collect()
+    };
+    let mut estimates: Vec<(f64, usize)> = candidates
+        .par_iter()
+        .enumerate()
+        .map_init(
+            || vec![false; n],
+            |inside, (i, ball)| {
+                let r = members(ball);
+                if r.len() < 2 {
+                    return (0.0, i);
+                }
+                for &t in &r {
+                    inside[t as usize] = true;
+                }
+                let mut kept: Vec<f64> = r
+                    .iter()
+                    .flat_map(|&t| &by_lower[first[t as usize]..first[t as usize + 1]])
+                    .filter(|e| inside[e.0 as usize])
+                    .map(|e| e.1)
+                    .collect();
+                for &t in &r {
+                    inside[t as usize] = false;
+                }
+                kept.sort_by(f64::total_cmp);
+                // The edges that leave the ball are missing: count them as free, the lightest.
+                let mut inner = vec![0.0; r.len() - 1 - kept.len()];
+                inner.extend(kept);
+                let (centre, radius) = *ball;
+                let mut reach: Vec<f64> = p[..k]
+                    .iter()
+                    .map(|d| (dist(d, &centre) - radius).max(0.0))
+                    .collect();
+                reach.sort_by(f64::total_cmp);
+                (crossing_bound(&reach, r.len(), &inner), i)
+            },
+        )
+        .collect();
+    estimates.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+    estimates.truncate(BALLS_EXACT);
+    estimates
+        .par_iter()
+        .map(|&(_, i)| {
+            let r = members(&candidates[i]);
+            if r.len() < 2 {
+                return 0.0;
+            }
+            let points: Vec<[f64; 3]> = r.iter().map(|&t| tasks[t as usize]).collect();
+            let mut inner: Vec<f64> = boruvka::forest(&points, 0)
+                .iter()
+                .map(|&(u, v)| weight(m, k + r[u as usize] as usize, k + r[v as usize] as usize))
+                .collect();
+            inner.sort_by(f64::total_cmp);
+            region(m, p, k, &r, &inner)
+        })
+        .reduce(|| 0.0, f64::max)
+}
+
+/// The straight-line distance between two points of the nodes' coordinates.
+fn dist(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
 /// The bound from one region: its tasks `r` and its tree's edge weights `inner`, lightest first.
 fn region(m: &impl Metric, p: &[[f64; 3]], k: usize, r: &[u32], inner: &[f64]) -> f64 {
     let points: Vec<[f64; 3]> = r.iter().map(|&t| p[k + t as usize]).collect();
@@ -101,6 +227,13 @@ fn region(m: &impl Metric, p: &[[f64; 3]], k: usize, r: &[u32], inner: &[f64]) -
         })
         .collect();
     reach.sort_by(f64::total_cmp);
+    crossing_bound(&reach, r.len(), inner)
+}
+
+/// The region formula of the module's doc for a region of `size` tasks, from the agents'
+/// distances to it (`reach`, ascending) and its tree's `size − 1` edge weights (`inner`,
+/// lightest first).
+fn crossing_bound(reach: &[f64], size: usize, inner: &[f64]) -> f64 {
     // `lightest[e]`: the weight of the region's e lightest tree edges.
     let mut lightest = Vec::with_capacity(inner.len() + 1);
     lightest.push(0.0);
@@ -108,9 +241,9 @@ fn region(m: &impl Metric, p: &[[f64; 3]], k: usize, r: &[u32], inner: &[f64]) -
         lightest.push(lightest[lightest.len() - 1] + w);
     }
     let (mut best, mut crossing) = (f64::INFINITY, 0.0);
-    for j in 1..=k.min(r.len()) {
+    for j in 1..=reach.len().min(size) {
         crossing += reach[j - 1];
-        let paths = lightest[r.len() - j];
+        let paths = lightest[size - j];
         let share = (2.0 * crossing + paths) / j as f64;
         best = best.min((2.0 * reach[j - 1]).max(share));
     }

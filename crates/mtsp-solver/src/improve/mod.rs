@@ -278,7 +278,7 @@ impl<'a, M: Metric> Worker<'a, M> {
                 r,
                 &mut self.plan.tours[r],
                 Seeds::Only(&self.dirty),
-                None,
+                Some(self.plan.loads.cost(r)),
             );
             self.plan.loads.set(r, cost);
         }

@@ -136,12 +136,21 @@ impl<M: Metric> Worker<'_, M> {
             } else {
                 tour[start + l]
             };
+            // The route's new length by the edges the string took and the one that bridges
+            // it, not by summing the rest of the route again.
+            let mut cost = self.plan.loads.cost(r) + self.m.dist(before as usize, after as usize);
+            let mut prev = before as usize;
             for t in tour.drain(start..start + l) {
+                cost -= self.m.dist(prev, t as usize);
+                prev = t as usize;
                 self.plan.route_of[t as usize] = u32::MAX;
                 self.removed.push(t);
             }
+            cost -= self.m.dist(prev, after as usize);
+            if self.plan.tours[r].is_empty() {
+                cost = 0.0;
+            }
             self.dirty.extend([before, after]);
-            let cost = crate::tour::tour_cost(self.m, r, &self.plan.tours[r]);
             self.plan.loads.set(r, cost);
             self.plan.reindex_from(r, start);
             self.note_emptiness(r);
