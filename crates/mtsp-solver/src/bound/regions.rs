@@ -95,11 +95,24 @@ pub(super) fn bound(m: &impl Metric, p: &[[f64; 3]], k: usize, tree: &[(u32, u32
 /// dense, which is where a ball's bound is strong).
 const BALL_CENTRES: usize = 256;
 
+/// Beyond this many tasks the centres thin out in proportion, so that the estimates' work (each
+/// O(ball)) stays what it is at this size, under a second, up to the million tasks a problem may
+/// hold.
+const BALL_CENTRES_FULL_UP_TO: usize = 100_000;
+
+/// The fewest centres tried.
+const BALL_CENTRES_MIN: usize = 16;
+
 /// The balls' radii, as fractions of the tasks' extent (the longest side of their bounding box).
 const BALL_RADII: [f64; 4] = [0.1, 0.15, 0.25, 0.35];
 
 /// How many of the balls with the highest estimates get their own exact tree.
 const BALLS_EXACT: usize = 6;
+
+/// Balls of more tasks than this are not tried: each exact tree is a Borůvka run over the
+/// ball's tasks, and at a million tasks the largest balls made the bound several seconds
+/// slower; the best ball of the clustered 1000 × 100,000 problem holds about 21,000.
+const BALL_MAX_TASKS: usize = 100_000;
 
 /// The best region bound over balls of tasks (those within a radius of a centre). Single-linkage
 /// clusters are where the tasks' density breaks; the bound is also strong on a dense part of the
@@ -145,7 +158,7 @@ pub(super) fn balls(m: &impl Metric, p: &[[f64; 3]], k: usize, tree: &[(u32, u32
     }
     let index: ImmutableKdTree<f64, 3> = ImmutableKdTree::new_from_slice(tasks);
     let candidates: Vec<([f64; 3], f64)> = (0..n)
-        .step_by(n.div_ceil(BALL_CENTRES))
+        .step_by(n.div_ceil(centres_for(n)))
         .flat_map(|c| BALL_RADII.map(|f| (tasks[c], f * extent)))
         .collect();
     let members = |&(centre, radius): &([f64; 3], f64)| -> Vec<u32> {
@@ -162,7 +175,7 @@ pub(super) fn balls(m: &impl Metric, p: &[[f64; 3]], k: usize, tree: &[(u32, u32
             || vec![false; n],
             |inside, (i, ball)| {
                 let r = members(ball);
-                if r.len() < 2 {
+                if r.len() < 2 || r.len() > BALL_MAX_TASKS {
                     return (0.0, i);
                 }
                 for &t in &r {
@@ -197,7 +210,7 @@ pub(super) fn balls(m: &impl Metric, p: &[[f64; 3]], k: usize, tree: &[(u32, u32
         .par_iter()
         .map(|&(_, i)| {
             let r = members(&candidates[i]);
-            if r.len() < 2 {
+            if r.len() < 2 || r.len() > BALL_MAX_TASKS {
                 return 0.0;
             }
             let points: Vec<[f64; 3]> = r.iter().map(|&t| tasks[t as usize]).collect();
@@ -209,6 +222,12 @@ pub(super) fn balls(m: &impl Metric, p: &[[f64; 3]], k: usize, tree: &[(u32, u32
             region(m, p, k, &r, &inner)
         })
         .reduce(|| 0.0, f64::max)
+}
+
+/// How many ball centres a problem of `n` tasks tries.
+fn centres_for(n: usize) -> usize {
+    let thinned = BALL_CENTRES * BALL_CENTRES_FULL_UP_TO / n.max(1);
+    thinned.clamp(BALL_CENTRES_MIN, BALL_CENTRES)
 }
 
 /// The straight-line distance between two points of the nodes' coordinates.
@@ -248,4 +267,17 @@ fn crossing_bound(reach: &[f64], size: usize, inner: &[f64]) -> f64 {
         best = best.min((2.0 * reach[j - 1]).max(share));
     }
     best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ball_centres_thin_out_beyond_the_full_size_and_never_below_the_minimum() {
+        assert_eq!(centres_for(5), BALL_CENTRES);
+        assert_eq!(centres_for(BALL_CENTRES_FULL_UP_TO), BALL_CENTRES);
+        assert_eq!(centres_for(1_000_000), BALL_CENTRES / 10);
+        assert_eq!(centres_for(usize::MAX / BALL_CENTRES), BALL_CENTRES_MIN);
+    }
 }
