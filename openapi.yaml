@@ -1547,7 +1547,13 @@ components:
             (Euclidean, geographic, exact obstacle paths), 2 × the distance from the farthest task
             to its nearest depot, and on the plane and the sphere the same for clusters and for
             balls of tasks (the agents serving one each cross to it and back and share its
-            spanning tree). Absent only when a stop came before the distances existed.
+            spanning tree). With a budget (`time_limit_s` or `iterations`), on the plane and the
+            sphere, where routes hold at least 10 tasks each and, with a time limit, where the
+            computation fits in a twentieth of it (about 16 µs a task), also the spanning-forest
+            bound with Held and Karp's node penalties, which charge a tree for tasks that do not
+            have exactly two edges, as every task in a plan has (about a tenth above the plain
+            forest bound on 1000 × 100,000). Absent only when a stop came before the distances
+            existed.
           example: 5.89
         gap:
           type: number

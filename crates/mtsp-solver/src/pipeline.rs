@@ -41,6 +41,14 @@ const TWO_STARTS_MIN_TASKS_PER_AGENT: usize = 20;
 /// tasks), and a second run would take the time the improvement of the first needs.
 const TWO_STARTS_MAX_TASKS: usize = 10_000;
 
+/// The fewest tasks per agent for which the certificate tries the penalties (`penalize`).
+const PENALTIES_MIN_TASKS_PER_AGENT: usize = 10;
+
+/// What the penalties cost a task (1.4 s at 100,000 tasks on two cores, so with a margin), and
+/// the share of a time limit they may take.
+const PENALTIES_SECONDS_PER_TASK: f64 = 16e-6;
+const PENALTIES_SHARE: f64 = 0.05;
+
 /// The share of a time limit the `fast` passes may use before the improvement phase takes
 /// over (small problems converge long before it).
 const PASSES_SHARE: f64 = 0.1;
@@ -96,7 +104,19 @@ pub(crate) fn run(
         Space::Paths | Space::Abstract => bound::Points::Table,
     };
     let triangle = !matches!(space, Space::Abstract);
-    let lower_bound = Some(bound::lower_bound(m, spatial, &cands, k, n, triangle));
+    let mut lower_bound = bound::lower_bound(m, spatial, &cands, k, n, triangle);
+    if penalize(options, k, n) {
+        let per_chord = match &space {
+            Space::Plane => Some(1.0),
+            // Great-circle length is at least the chord's on the unit sphere, times the radius.
+            Space::Sphere(_) => Some(crate::metric::EARTH_RADIUS_M),
+            Space::Paths | Space::Abstract => None,
+        };
+        if let (Some(per_chord), bound::Points::Spatial(p)) = (per_chord, spatial) {
+            lower_bound = lower_bound.max(bound::penalized(m, p, per_chord, k, n));
+        }
+    }
+    let lower_bound = Some(lower_bound);
     watch.set_lower_bound(lower_bound);
     let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
     // A warm start replaces the construction: the caller's routes, with the tasks in none of
@@ -294,6 +314,23 @@ pub(crate) fn run(
         solution.changes = Some(Changes::between(&given, &solution.routes, n));
     }
     solution
+}
+
+/// Whether the certificate also tries Held and Karp's penalties (`bound::penalized`): where
+/// routes hold `PENALTIES_MIN_TASKS_PER_AGENT` tasks or more (shorter routes are bound by their
+/// round trips, which the penalties do not raise), with a budget, and with a time limit only
+/// if their cost (`PENALTIES_SECONDS_PER_TASK`) stays within `PENALTIES_SHARE` of it.
+fn penalize(options: &Options, k: usize, n: usize) -> bool {
+    if n < PENALTIES_MIN_TASKS_PER_AGENT * k {
+        return false;
+    }
+    match (options.time_limit, options.iterations) {
+        (Some(limit), _) => {
+            n as f64 * PENALTIES_SECONDS_PER_TASK <= PENALTIES_SHARE * limit.as_secs_f64()
+        }
+        (None, Some(_)) => true,
+        (None, None) => false,
+    }
 }
 
 /// The passes of `fast` from `plan`, then, with a `budget`, the polish and the improvement

@@ -279,3 +279,188 @@ fn lightest_edge_out(tree: &Tree, comp: &[u32], group: &mut [Member]) -> Option<
     }
     best
 }
+
+/// A point's lightest foreign edge: (weight, lower end, higher end), the root numbered `n`.
+type Edge = (f64, u32, u32);
+
+/// A penalized query: from `p`, whose own penalty is `own`, to the points outside component
+/// `c` of `comp` (any point when `foreign` is `None`), an edge to point `j` weighing `weight(j)`.
+struct Query<'q, W> {
+    p: &'q [f64; 3],
+    own: f64,
+    foreign: Option<(u32, &'q [u32])>,
+    weight: &'q W,
+}
+
+impl Tree<'_> {
+    /// Each node's least penalty among its points: with the box, a bound on its edges' weights.
+    fn least_penalties(&self, pen: &[f64]) -> Vec<f64> {
+        let mut least = vec![f64::INFINITY; self.nodes.len()];
+        for id in (0..self.nodes.len()).rev() {
+            let node = &self.nodes[id];
+            least[id] = match node.children {
+                Some((l, r)) => least[l].min(least[r]),
+                None => self.order[node.start..node.end]
+                    .iter()
+                    .map(|&i| pen[i as usize])
+                    .fold(f64::INFINITY, f64::min),
+            };
+        }
+        least
+    }
+}
+
+/// A k-d tree over points with penalties, for the penalized spanning tree and the penalized
+/// nearest point.
+///
+/// The weight of edge {a, b} between points is `d(a, b) + pen[a] + pen[b]`, and each point's
+/// edge to the root weighs `root[a] + pen[a]`.
+pub(super) struct Penalized<'a> {
+    tree: Tree<'a>,
+    least: Vec<f64>,
+    pen: Vec<f64>,
+    root: &'a [f64],
+    /// No two points are nearer by the metric than this times their straight-line distance:
+    /// what lets a k-d box bound the weights of the edges into it.
+    per_chord: f64,
+}
+
+impl<'a> Penalized<'a> {
+    pub(super) fn new(points: &'a [[f64; 3]], root: &'a [f64], per_chord: f64) -> Penalized<'a> {
+        let tree = Tree::new(points);
+        let pen = vec![0.0; points.len()];
+        let least = tree.least_penalties(&pen);
+        Penalized {
+            tree,
+            least,
+            pen,
+            root,
+            per_chord,
+        }
+    }
+
+    pub(super) fn set(&mut self, pen: &[f64]) {
+        self.pen.copy_from_slice(pen);
+        self.least = self.tree.least_penalties(pen);
+    }
+
+    /// Lowers `best` to the lightest penalized edge of `q` into k-d node `id`'s points.
+    fn lightest<W: Fn(u32) -> Edge>(&self, id: usize, q: &Query<W>, best: &mut Edge) {
+        let tree = &self.tree;
+        if q.foreign.is_some_and(|(c, _)| tree.same[id] == c) {
+            return;
+        }
+        let floor = |id: usize| {
+            self.per_chord * tree.nodes[id].box_dist2(q.p).sqrt() * (1.0 - 1e-9)
+                + q.own
+                + self.least[id]
+        };
+        // A margin for the rounding of the sums the floor adds.
+        let beaten = |f: f64, b: f64| f - 1e-9 * (f.abs() + b.abs()) > b;
+        if beaten(floor(id), best.0) {
+            return;
+        }
+        match tree.nodes[id].children {
+            None => {
+                let node = &tree.nodes[id];
+                for &j in &tree.order[node.start..node.end] {
+                    if q.foreign.is_none_or(|(c, comp)| comp[j as usize] != c) {
+                        let e = (q.weight)(j);
+                        if e < *best {
+                            *best = e;
+                        }
+                    }
+                }
+            }
+            Some((l, r)) => {
+                let (near, far) = if floor(l) <= floor(r) { (l, r) } else { (r, l) };
+                self.lightest(near, q, best);
+                self.lightest(far, q, best);
+            }
+        }
+    }
+
+    /// The weight of the minimum spanning tree over the points and one root node, exactly
+    /// (Borůvka rounds, as `forest`); `dist(a, b)` is the metric between points.
+    pub(super) fn tree_weight(&mut self, dist: &(impl Fn(u32, u32) -> f64 + Sync)) -> f64 {
+        let points = self.tree.points;
+        let n = points.len();
+        let root = n as u32;
+        let (pen, root_d) = (&self.pen, self.root);
+        // Canonical weights: the same sum in the same order from either end.
+        let task_edge = |a: u32, b: u32| -> Edge {
+            let (lo, hi) = (a.min(b), a.max(b));
+            (dist(lo, hi) + (pen[lo as usize] + pen[hi as usize]), lo, hi)
+        };
+        let root_edge = |a: u32| -> Edge { (root_d[a as usize] + pen[a as usize], a, root) };
+        let mut sets = UnionFind::new(n + 1);
+        let mut weight = 0.0;
+        loop {
+            let comp: Vec<u32> = (0..=n as u32).map(|i| sets.find(i)).collect();
+            if comp.iter().all(|&c| c == comp[0]) {
+                break;
+            }
+            self.tree.refresh(&comp[..n]);
+            let rc = comp[n];
+            let this = &*self;
+            let picks: Vec<Edge> = (0..n as u32)
+                .into_par_iter()
+                .map(|i| {
+                    let c = comp[i as usize];
+                    let mut best = if c != rc {
+                        root_edge(i)
+                    } else {
+                        (f64::INFINITY, u32::MAX, u32::MAX)
+                    };
+                    let query = Query {
+                        p: &points[i as usize],
+                        own: pen[i as usize],
+                        foreign: Some((c, &comp[..n])),
+                        weight: &|j| task_edge(i, j),
+                    };
+                    this.lightest(0, &query, &mut best);
+                    best
+                })
+                .collect();
+            // Each component's lightest edge out; the root's own edges count for its component.
+            let mut lightest: std::collections::HashMap<u32, Edge> = Default::default();
+            let mut offer = |c: u32, e: Edge| {
+                let slot = lightest.entry(c).or_insert(e);
+                if e < *slot {
+                    *slot = e;
+                }
+            };
+            for (i, &e) in picks.iter().enumerate() {
+                if e.1 != u32::MAX {
+                    offer(comp[i], e);
+                }
+                if comp[i] != rc {
+                    offer(rc, root_edge(i as u32));
+                }
+            }
+            let mut edges: Vec<Edge> = lightest.into_values().collect();
+            edges.sort_unstable_by(|a, b| a.partial_cmp(b).expect("finite weights"));
+            for (w, a, b) in edges {
+                if sets.union(a, b) {
+                    weight += w;
+                }
+            }
+        }
+        weight
+    }
+
+    /// The least of `dist(j) + pen[j]` over the points `j`, `dist(j)` being the metric from a
+    /// place at `p`, and the point that attains it.
+    pub(super) fn nearest(&self, p: &[f64; 3], dist: &impl Fn(u32) -> f64) -> (f64, u32) {
+        let pen = &self.pen;
+        let mut best = (f64::INFINITY, u32::MAX, u32::MAX);
+        let query = Query {
+            p,
+            own: 0.0,
+            foreign: None,
+            weight: &|j| (dist(j) + pen[j as usize], j, j),
+        };
+        self.lightest(0, &query, &mut best);
+        (best.0, best.1)
+    }
+}

@@ -80,6 +80,7 @@
 //! estimate from the same tree, and the best few get their own Borůvka run.
 
 mod boruvka;
+mod held_karp;
 mod regions;
 
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
@@ -89,6 +90,7 @@ use crate::metric::neighbors::Candidates;
 use crate::metric::Metric;
 
 /// Where the nodes live, which decides how the forest is found.
+#[derive(Clone, Copy)]
 pub(crate) enum Points<'a> {
     /// Coordinates whose straight-line order is the metric's order: the plane at z = 0, or unit
     /// vectors on the sphere (the chord grows with the great-circle distance). All nodes, depots
@@ -132,6 +134,19 @@ pub(crate) fn lower_bound(
     forest_bound(m, &points, &ends, &paths, k, n)
         .max(regions)
         .max(round_trip)
+}
+
+/// The spanning-forest bound with Held and Karp's penalties (`held_karp`), for symmetric metrics
+/// on `points` (depots first) where no two nodes are nearer than `per_chord` times their
+/// straight-line distance.
+pub(crate) fn penalized(
+    m: &impl Metric,
+    points: &[[f64; 3]],
+    per_chord: f64,
+    k: usize,
+    n: usize,
+) -> f64 {
+    held_karp::bound(m, points, per_chord, k, n)
 }
 
 /// The spanning-forest bound with the agents' ends (see the module's doc): the least T that the
@@ -349,7 +364,7 @@ mod tests {
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
-    fn plane(points: &[[f64; 2]]) -> Vec<[f64; 3]> {
+    pub(super) fn plane(points: &[[f64; 2]]) -> Vec<[f64; 3]> {
         points.iter().map(|p| [p[0], p[1], 0.0]).collect()
     }
 
@@ -435,7 +450,7 @@ mod tests {
     }
 
     /// The optimal makespan, over every assignment of tasks to agents and the exact tour of each.
-    fn brute_force_makespan(m: &impl Metric, k: usize, n: usize) -> f64 {
+    pub(super) fn brute_force_makespan(m: &impl Metric, k: usize, n: usize) -> f64 {
         let mut best = f64::INFINITY;
         for code in 0..k.pow(n as u32) {
             let mut tours = vec![Vec::new(); k];
@@ -454,7 +469,7 @@ mod tests {
         best
     }
 
-    fn bound_on(
+    pub(super) fn bound_on(
         m: &impl Metric,
         spatial: Option<&[[f64; 3]]>,
         k: usize,

@@ -1,0 +1,378 @@
+//! Held and Karp's node penalties on the spanning-forest bound: the same tree argument, made
+//! to charge for what a route is and a tree is not.
+//!
+//! The forest bound (the parent module) leaves a spanning tree when each route drops its last
+//! leg, and a minimum spanning tree is free to give a task one edge or five, while in a plan
+//! every task has exactly two. So give each task a penalty `π_t` and weigh each edge `{u, v}`
+//! as `d(u, v) + π_u + π_v` (the merged depot node `S` has no penalty). Every task meets two
+//! edges of the plan, so the plan's penalized length is its length plus `2 Σ π`. Split the
+//! plan as before into the tree of its dropped-leg paths and its `j` last legs (one per working
+//! route): the tree weighs at least the penalized minimum spanning tree `MST_π` over the tasks
+//! and `S` (an edge from `S` to a task weighing its nearest depot's distance), and route g's
+//! last leg, from some task t home, at least `h_g = min_t (d(t, g) + π_t)`. So, for any `π`,
+//!
+//! ```text
+//! total(plan) ≥ MST_π − 2 Σ π + Σ over the working agents of h_g
+//! max(plan)   ≥ min over j of (MST_π − 2 Σ π + the j smallest h_g) / j.
+//! ```
+//!
+//! With `π = 0` this is the forest bound with its legs home. Penalties that push the tree's
+//! degrees towards two raise it: a subgradient step moves each `π_t` by the task's degree in
+//! the tree (plus one for each agent whose way home it is) minus two. Held and Karp's one-tree
+//! bound for the travelling salesman is the same construction; on random points it closes most
+//! of the distance between the tree (0.63 √(nA)) and the tour (0.71 √(nA)), and on the uniform
+//! 1000 × 100,000 problem it raises this bound by a tenth (BENCHMARKS.md).
+//!
+//! The steps only choose `π`, so they may be approximate: their trees come from Kruskal on the
+//! tasks' nearest neighbours and the edges to `S` (the ways home are exact). The bound is then
+//! evaluated once, exactly: the penalized tree by Borůvka over a k-d tree
+//! (`boruvka::Penalized`, whose boxes bound every edge into them by the straight-line gap and
+//! the least penalty inside), and each `h_g` by a penalized nearest-task query. Only symmetric
+//! metrics with coordinates (the plane, the sphere), since the tree's edges are undirected.
+
+use std::num::NonZero;
+
+use kiddo::{ImmutableKdTree, SquaredEuclidean};
+use rayon::prelude::*;
+
+use super::boruvka::{Penalized, UnionFind};
+use crate::metric::Metric;
+
+/// Subgradient steps.
+const STEPS: usize = 50;
+
+/// Each task's nearest tasks, whose edges the steps' trees are drawn from.
+const NEIGHBOURS: usize = 10;
+
+/// The first step, as a multiple of the mean edge of the unpenalized tree; each later step is
+/// `DECAY` times the one before. Larger steps move the penalties further than the nearest
+/// neighbours' trees can follow: the exact tree then finds long edges between tasks whose
+/// penalties fell, and the bound drops below the forest's (clustered 1000 × 100,000: a first
+/// step of 2.0 proved 11.8, 0.2 proved 18.9, against 17.3 with no penalties).
+const FIRST_STEP: f64 = 0.3;
+const DECAY: f64 = 0.92;
+
+/// The bound on the makespan from the penalties (the module's doc), for `k` agents and `n`
+/// tasks at `points` (depots first; the metric's order is straight-line order), where no two
+/// nodes are nearer by `m` than `per_chord` times their straight-line distance.
+pub(super) fn bound(
+    m: &impl Metric,
+    points: &[[f64; 3]],
+    per_chord: f64,
+    k: usize,
+    n: usize,
+) -> f64 {
+    if n < 2 || k == 0 {
+        return 0.0;
+    }
+    let graph = Graph::new(m, points, k, n);
+    let mut look = Penalized::new(&points[k..], &graph.root, per_chord);
+    let pen = graph.penalties(m, points, &mut look);
+    look.set(&pen);
+    let tree = look.tree_weight(&|a, b| m.dist(k + a as usize, k + b as usize));
+    let homes: Vec<f64> = (0..k)
+        .into_par_iter()
+        .map(|g| look.nearest(&points[g], &|j| m.dist(g, k + j as usize)).0)
+        .collect();
+    let base = tree - 2.0 * pen.iter().sum::<f64>();
+    makespan(base, homes, n).0
+}
+
+/// `min over j ≤ n of (base + the j smallest homes) / j`, and the j that attains it.
+fn makespan(base: f64, mut homes: Vec<f64>, n: usize) -> (f64, usize) {
+    homes.sort_by(f64::total_cmp);
+    let mut sum = base;
+    let mut best = (f64::INFINITY, 0);
+    for (j, h) in homes.iter().take(n).enumerate() {
+        sum += h;
+        let share = sum / (j + 1) as f64;
+        if share < best.0 {
+            best = (share, j + 1);
+        }
+    }
+    best
+}
+
+/// The sparse graph the steps run on: task–task edges to near neighbours and each task's edge
+/// to its nearest depot.
+struct Graph {
+    /// (task, task, length) with the lower task first; tasks numbered from 0.
+    edges: Vec<(u32, u32, f64)>,
+    /// Each task's distance to its nearest depot: its edge to the merged depot node.
+    root: Vec<f64>,
+    k: usize,
+    n: usize,
+}
+
+impl Graph {
+    fn new(m: &impl Metric, points: &[[f64; 3]], k: usize, n: usize) -> Graph {
+        let tasks = &points[k..];
+        let task_tree: ImmutableKdTree<f64, 3> = ImmutableKdTree::new_from_slice(tasks);
+        let depot_tree: ImmutableKdTree<f64, 3> = ImmutableKdTree::new_from_slice(&points[..k]);
+        let near = NonZero::new(NEIGHBOURS.min(n - 1) + 1).expect("at least one");
+        let mut pairs: Vec<(u32, u32)> = (0..n)
+            .into_par_iter()
+            .flat_map_iter(|t| {
+                task_tree
+                    .nearest_n::<SquaredEuclidean>(&tasks[t], near)
+                    .into_iter()
+                    .map(|nb| nb.item as u32)
+                    .filter(move |&u| u as usize != t)
+                    .map(move |u| (u.min(t as u32), u.max(t as u32)))
+            })
+            .collect();
+        pairs.par_sort_unstable();
+        pairs.dedup();
+        let edges = pairs
+            .into_par_iter()
+            .map(|(a, b)| (a, b, m.dist(k + a as usize, k + b as usize)))
+            .collect();
+        let root = (0..n)
+            .into_par_iter()
+            .map(|t| {
+                let g = depot_tree.nearest_one::<SquaredEuclidean>(&tasks[t]).item as usize;
+                m.dist(g, k + t)
+            })
+            .collect();
+        Graph { edges, root, k, n }
+    }
+
+    /// The penalties of the best of the subgradient steps, by the sparse estimate; `look`
+    /// finds each agent's exact penalized way home.
+    fn penalties(&self, m: &impl Metric, points: &[[f64; 3]], look: &mut Penalized) -> Vec<f64> {
+        let (k, n) = (self.k, self.n);
+        let mut pen = vec![0.0; n];
+        let mut best = (f64::NEG_INFINITY, pen.clone());
+        let mut step = 0.0;
+        for s in 0..STEPS {
+            let (tree, mut degree) = self.kruskal(&pen);
+            look.set(&pen);
+            let (homes, nearest): (Vec<f64>, Vec<u32>) = (0..k)
+                .into_par_iter()
+                .map(|g| look.nearest(&points[g], &|j| m.dist(g, k + j as usize)))
+                .unzip();
+            let base = tree - 2.0 * pen.iter().sum::<f64>();
+            let (estimate, working) = makespan(base, homes.clone(), n);
+            if estimate > best.0 {
+                best = (estimate, pen.clone());
+            }
+            if s == 0 {
+                step = FIRST_STEP * tree / n as f64;
+            }
+            // The agents whose ways home the estimate counts.
+            let mut by_home: Vec<usize> = (0..k).collect();
+            by_home.sort_by(|&a, &b| homes[a].total_cmp(&homes[b]).then(a.cmp(&b)));
+            for &g in &by_home[..working] {
+                degree[nearest[g] as usize] += 1;
+            }
+            let mut moved = false;
+            for (p, &d) in pen.iter_mut().zip(&degree) {
+                if d != 2 {
+                    *p += step * (d as f64 - 2.0);
+                    moved = true;
+                }
+            }
+            if !moved {
+                break;
+            }
+            step *= DECAY;
+        }
+        best.1
+    }
+
+    /// The penalized minimum spanning tree of the sparse graph (the root node is `n`): its
+    /// weight and each task's degree in it.
+    fn kruskal(&self, pen: &[f64]) -> (f64, Vec<u32>) {
+        let n = self.n;
+        let m = self.edges.len();
+        let mut order: Vec<(f64, u32)> = (0..(m + n) as u32)
+            .into_par_iter()
+            .map(|e| {
+                let i = e as usize;
+                let w = if i < m {
+                    let (a, b, d) = self.edges[i];
+                    d + (pen[a as usize] + pen[b as usize])
+                } else {
+                    self.root[i - m] + pen[i - m]
+                };
+                (w, e)
+            })
+            .collect();
+        order.par_sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let mut sets = UnionFind::new(n + 1);
+        let mut degree = vec![0u32; n];
+        let mut total = 0.0;
+        let mut joined = 0;
+        for &(w, e) in &order {
+            let i = e as usize;
+            let (a, b) = if i < m {
+                (self.edges[i].0, self.edges[i].1)
+            } else {
+                ((i - m) as u32, n as u32)
+            };
+            if sets.union(a, b) {
+                total += w;
+                degree[a as usize] += 1;
+                if (b as usize) < n {
+                    degree[b as usize] += 1;
+                }
+                joined += 1;
+                if joined == n {
+                    break;
+                }
+            }
+        }
+        (total, degree)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bound::tests::{bound_on, brute_force_makespan, plane};
+    use crate::metric::{Euclid, Geographic, EARTH_RADIUS_M};
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// Kruskal on the complete graph of `n` points and the root (node `n`).
+    fn complete_tree(dist: impl Fn(usize, usize) -> f64, pen: &[f64], root: &[f64]) -> f64 {
+        let n = pen.len();
+        let mut edges: Vec<(f64, usize, usize)> = Vec::new();
+        for a in 0..n {
+            edges.push((root[a] + pen[a], a, n));
+            for b in a + 1..n {
+                edges.push((dist(a, b) + pen[a] + pen[b], a, b));
+            }
+        }
+        edges.sort_by(|x, y| x.0.total_cmp(&y.0));
+        let mut sets = UnionFind::new(n + 1);
+        edges
+            .iter()
+            .filter(|e| sets.union(e.1 as u32, e.2 as u32))
+            .map(|e| e.0)
+            .sum()
+    }
+
+    fn close(a: f64, b: f64) -> bool {
+        (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1.0)
+    }
+
+    #[test]
+    fn penalized_trees_and_ways_home_are_exact_on_the_plane_and_the_sphere() {
+        // Penalties as large as the gaps between points, of both signs: the k-d boxes' floors
+        // must still never skip a lighter edge.
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        for case in 0..40 {
+            let n = rng.random_range(2..120);
+            let sphere = case % 2 == 1;
+            let side = if sphere { 30.0 } else { 10.0 };
+            let pts: Vec<[f64; 2]> = (0..n + 1)
+                .map(|_| [rng.random_range(0.0..side), rng.random_range(0.0..side)])
+                .collect();
+            type Dist = Box<dyn Fn(usize, usize) -> f64 + Sync>;
+            let (spatial, per_chord, dist): (Vec<[f64; 3]>, f64, Dist) = if sphere {
+                let g = Geographic::new(&pts);
+                (
+                    g.unit_vectors(),
+                    EARTH_RADIUS_M,
+                    Box::new(move |a, b| g.dist(a, b)),
+                )
+            } else {
+                let m = Euclid::new(pts.clone());
+                (plane(&pts), 1.0, Box::new(move |a, b| m.dist(a, b)))
+            };
+            // Node 0 is a depot; the tasks are nodes 1..=n.
+            let scale = dist(1, 2).max(1e-9);
+            let pen: Vec<f64> = (0..n).map(|_| rng.random_range(-scale..scale)).collect();
+            let root: Vec<f64> = (0..n).map(|t| dist(0, t + 1)).collect();
+            let mut look = Penalized::new(&spatial[1..], &root, per_chord);
+            look.set(&pen);
+            let tree = look.tree_weight(&|a, b| dist(a as usize + 1, b as usize + 1));
+            let want = complete_tree(|a, b| dist(a + 1, b + 1), &pen, &root);
+            assert!(
+                close(tree, want),
+                "case {case}: tree {tree}, Kruskal {want}"
+            );
+            let (home, _) = look.nearest(&spatial[0], &|j| dist(0, j as usize + 1));
+            let want = (0..n)
+                .map(|t| dist(0, t + 1) + pen[t])
+                .fold(f64::INFINITY, f64::min);
+            assert!(close(home, want), "case {case}: home {home}, scan {want}");
+        }
+    }
+
+    #[test]
+    fn the_penalized_bound_never_exceeds_the_optimum_of_tiny_problems() {
+        let mut rng = ChaCha8Rng::seed_from_u64(13);
+        let mut above = 0;
+        for case in 0..200 {
+            let k = rng.random_range(1..4);
+            let n = rng.random_range(2..8);
+            let sphere = case % 3 == 2;
+            let side = if sphere { 40.0 } else { 10.0 };
+            let pts: Vec<[f64; 2]> = (0..k + n)
+                .map(|_| [rng.random_range(0.0..side), rng.random_range(0.0..side)])
+                .collect();
+            let (penalized, opt, forest) = if sphere {
+                let g = Geographic::new(&pts);
+                let spatial = g.unit_vectors();
+                (
+                    bound(&g, &spatial, EARTH_RADIUS_M, k, n),
+                    brute_force_makespan(&g, k, n),
+                    bound_on(&g, Some(&spatial), k, n, true),
+                )
+            } else {
+                let m = Euclid::new(pts.clone());
+                let spatial = plane(&pts);
+                (
+                    bound(&m, &spatial, 1.0, k, n),
+                    brute_force_makespan(&m, k, n),
+                    bound_on(&m, Some(&spatial), k, n, true),
+                )
+            };
+            assert!(
+                penalized <= opt * (1.0 + 1e-12),
+                "case {case}: penalized bound {penalized} > optimum {opt}"
+            );
+            if penalized > forest * (1.0 + 1e-9) {
+                above += 1;
+            }
+        }
+        // Where it beats every other bound it is the one being checked.
+        assert!(
+            above > 20,
+            "the penalties beat the other bounds {above} times"
+        );
+    }
+
+    #[test]
+    fn penalties_raise_the_forest_bound_where_routes_are_long_and_stay_below_a_plan() {
+        // 4 agents and 2000 tasks uniform in a 100 × 100 square: 500 tasks a route, where the
+        // forest bound is the strong one.
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
+        let (k, n) = (4, 2000);
+        let pts: Vec<[f64; 2]> = (0..k + n)
+            .map(|_| [rng.random_range(0.0..100.0), rng.random_range(0.0..100.0)])
+            .collect();
+        let m = Euclid::new(pts.clone());
+        let spatial = plane(&pts);
+        let penalized = bound(&m, &spatial, 1.0, k, n);
+        let forest = bound_on(&m, Some(&spatial), k, n, true);
+        assert!(
+            penalized > 1.05 * forest,
+            "penalized {penalized}, forest {forest}"
+        );
+        let cands = crate::metric::neighbors::Candidates::planar(&pts, k, 3, 8);
+        let mut tours =
+            crate::construct::partition::nearest_depot_partition(&m, Some(&pts), k, n, &cands);
+        let costs = crate::tour::all::optimize_all(
+            &m,
+            &cands,
+            &mut tours,
+            k + n,
+            crate::tour::all::Depth::Deep,
+        );
+        let plan = costs.iter().copied().fold(0.0, f64::max);
+        assert!(penalized <= plan, "bound {penalized}, a plan {plan}");
+    }
+}
