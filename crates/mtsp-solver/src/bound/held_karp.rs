@@ -229,7 +229,7 @@ impl Graph {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::bound::tests::{bound_on, brute_force_makespan, plane};
+    use crate::bound::tests::{bound_on, brute_force_makespan, nearest_depot_makespan, plane};
     use crate::metric::{Euclid, Geographic, EARTH_RADIUS_M};
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
@@ -362,17 +362,7 @@ mod tests {
             penalized > 1.05 * forest,
             "penalized {penalized}, forest {forest}"
         );
-        let cands = crate::metric::neighbors::Candidates::planar(&pts, k, 3, 8);
-        let mut tours =
-            crate::construct::partition::nearest_depot_partition(&m, Some(&pts), k, n, &cands);
-        let costs = crate::tour::all::optimize_all(
-            &m,
-            &cands,
-            &mut tours,
-            k + n,
-            crate::tour::all::Depth::Deep,
-        );
-        let plan = costs.iter().copied().fold(0.0, f64::max);
+        let plan = nearest_depot_makespan(&m, &pts, k, n);
         assert!(penalized <= plan, "bound {penalized}, a plan {plan}");
     }
 }

@@ -484,6 +484,27 @@ mod tests {
         lower_bound(m, points, &cands, k, n, tri)
     }
 
+    /// The makespan of a plan in the plane: every task to its nearest depot, each route
+    /// polished.
+    pub(super) fn nearest_depot_makespan(
+        m: &impl Metric,
+        pts: &[[f64; 2]],
+        k: usize,
+        n: usize,
+    ) -> f64 {
+        let cands = Candidates::planar(pts, k, 3, 8);
+        let mut tours =
+            crate::construct::partition::nearest_depot_partition(m, Some(pts), k, n, &cands);
+        let costs = crate::tour::all::optimize_all(
+            m,
+            &cands,
+            &mut tours,
+            k + n,
+            crate::tour::all::Depth::Deep,
+        );
+        costs.iter().copied().fold(0.0, f64::max)
+    }
+
     /// Twice the distance from the task farthest from its nearest depot: the round-trip bound.
     fn farthest_round_trip(m: &impl Metric, k: usize, n: usize) -> f64 {
         (k..k + n)
@@ -691,18 +712,7 @@ mod tests {
             close(lb, lb.max(ball)),
             "the bound {lb} takes the ball's {ball}"
         );
-        // A plan: every task to its nearest depot, each route polished.
-        let cands = Candidates::planar(&pts, k, 3, 8);
-        let mut tours =
-            crate::construct::partition::nearest_depot_partition(&m, Some(&pts), k, n, &cands);
-        let costs = crate::tour::all::optimize_all(
-            &m,
-            &cands,
-            &mut tours,
-            k + n,
-            crate::tour::all::Depth::Deep,
-        );
-        let plan = costs.iter().copied().fold(0.0, f64::max);
+        let plan = nearest_depot_makespan(&m, &pts, k, n);
         assert!(lb <= plan, "bound {lb}, a plan {plan}");
     }
 
