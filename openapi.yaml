@@ -1551,9 +1551,9 @@ components:
             sphere, where routes hold at least 10 tasks each and, with a time limit, where the
             computation fits in a twentieth of it (about 16 µs a task), also the spanning-forest
             bound with Held and Karp's node penalties, which charge a tree for tasks that do not
-            have exactly two edges, as every task in a plan has (about a tenth above the plain
-            forest bound on 1000 × 100,000). Absent only when a stop came before the distances
-            existed.
+            have exactly two edges, as every task in a plan has (a tenth above the plain forest
+            bound on a uniform 1000 × 100,000 problem). Absent only when a stop came before the
+            distances existed.
           example: 5.89
         gap:
           type: number
