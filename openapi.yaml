@@ -1552,8 +1552,9 @@ components:
             computation fits in a twentieth of it (about 16 µs a task), also the spanning-forest
             bound with Held and Karp's node penalties, which charge a tree for tasks that do not
             have exactly two edges, as every task in a plan has (a tenth above the plain forest
-            bound on a uniform 1000 × 100,000 problem). Absent only when a stop came before the
-            distances existed.
+            bound on a uniform 1000 × 100,000 problem), and the same penalties in the bound of
+            the best few clusters and balls of tasks (8% to 9% above their plain bound on
+            clustered maps). Absent only when a stop came before the distances existed.
           example: 5.89
         gap:
           type: number

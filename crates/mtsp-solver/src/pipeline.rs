@@ -104,7 +104,8 @@ pub(crate) fn run(
         Space::Paths | Space::Abstract => bound::Points::Table,
     };
     let triangle = !matches!(space, Space::Abstract);
-    let mut lower_bound = bound::lower_bound(m, spatial, &cands, k, n, triangle);
+    let certificate = bound::certificate(m, spatial, &cands, k, n, triangle);
+    let mut lower_bound = certificate.value;
     if penalize(options, k, n) {
         let per_chord = match &space {
             Space::Plane => Some(1.0),
@@ -113,7 +114,8 @@ pub(crate) fn run(
             Space::Paths | Space::Abstract => None,
         };
         if let (Some(per_chord), bound::Points::Spatial(p)) = (per_chord, spatial) {
-            lower_bound = lower_bound.max(bound::penalized(m, p, per_chord, k, n));
+            let regions = &certificate.regions;
+            lower_bound = lower_bound.max(bound::penalized(m, p, per_chord, k, n, regions));
         }
     }
     let lower_bound = Some(lower_bound);

@@ -313,20 +313,26 @@ impl Tree<'_> {
 /// A k-d tree over points with penalties, for the penalized spanning tree and the penalized
 /// nearest point.
 ///
-/// The weight of edge {a, b} between points is `d(a, b) + pen[a] + pen[b]`, and each point's
-/// edge to the root weighs `root[a] + pen[a]`.
+/// The weight of edge {a, b} between points is `d(a, b) + pen[a] + pen[b]`, and with a root
+/// each point's edge to it weighs `root[a] + pen[a]`.
 pub(super) struct Penalized<'a> {
     tree: Tree<'a>,
     least: Vec<f64>,
     pen: Vec<f64>,
-    root: &'a [f64],
+    /// Each point's edge to the root node, when the tree has one (the forest bound's merged
+    /// depots); a region's tree has none.
+    root: Option<&'a [f64]>,
     /// No two points are nearer by the metric than this times their straight-line distance:
     /// what lets a k-d box bound the weights of the edges into it.
     per_chord: f64,
 }
 
 impl<'a> Penalized<'a> {
-    pub(super) fn new(points: &'a [[f64; 3]], root: &'a [f64], per_chord: f64) -> Penalized<'a> {
+    pub(super) fn new(
+        points: &'a [[f64; 3]],
+        root: Option<&'a [f64]>,
+        per_chord: f64,
+    ) -> Penalized<'a> {
         let tree = Tree::new(points);
         let pen = vec![0.0; points.len()];
         let least = tree.least_penalties(&pen);
@@ -380,11 +386,14 @@ impl<'a> Penalized<'a> {
         }
     }
 
-    /// The weight of the minimum spanning tree over the points and one root node, exactly
-    /// (Borůvka rounds, as `forest`); `dist(a, b)` is the metric between points.
-    pub(super) fn tree_weight(&mut self, dist: &(impl Fn(u32, u32) -> f64 + Sync)) -> f64 {
+    /// The penalized weights of the minimum spanning tree's edges over the points (and the root
+    /// node, if there is one), exactly, in the order Borůvka's rounds join them (as `forest`);
+    /// `dist(a, b)` is the metric between points.
+    pub(super) fn tree_edges(&mut self, dist: &(impl Fn(u32, u32) -> f64 + Sync)) -> Vec<f64> {
         let points = self.tree.points;
         let n = points.len();
+        // The root, if any, is node n.
+        let nodes = n + usize::from(self.root.is_some());
         let root = n as u32;
         let (pen, root_d) = (&self.pen, self.root);
         // Canonical weights: the same sum in the same order from either end.
@@ -392,26 +401,27 @@ impl<'a> Penalized<'a> {
             let (lo, hi) = (a.min(b), a.max(b));
             (dist(lo, hi) + (pen[lo as usize] + pen[hi as usize]), lo, hi)
         };
-        let root_edge = |a: u32| -> Edge { (root_d[a as usize] + pen[a as usize], a, root) };
-        let mut sets = UnionFind::new(n + 1);
-        let mut weight = 0.0;
+        let root_edge =
+            |a: u32| -> Option<Edge> { root_d.map(|r| (r[a as usize] + pen[a as usize], a, root)) };
+        let mut sets = UnionFind::new(nodes);
+        let mut weights = Vec::with_capacity(nodes.saturating_sub(1));
         loop {
-            let comp: Vec<u32> = (0..=n as u32).map(|i| sets.find(i)).collect();
+            let comp: Vec<u32> = (0..nodes as u32).map(|i| sets.find(i)).collect();
             if comp.iter().all(|&c| c == comp[0]) {
                 break;
             }
             self.tree.refresh(&comp[..n]);
-            let rc = comp[n];
+            let rc = comp.get(n).copied();
             let this = &*self;
             let picks: Vec<Edge> = (0..n as u32)
                 .into_par_iter()
                 .map(|i| {
                     let c = comp[i as usize];
-                    let mut best = if c != rc {
-                        root_edge(i)
-                    } else {
-                        (f64::INFINITY, u32::MAX, u32::MAX)
-                    };
+                    let mut best = root_edge(i).filter(|_| Some(c) != rc).unwrap_or((
+                        f64::INFINITY,
+                        u32::MAX,
+                        u32::MAX,
+                    ));
                     let query = Query {
                         p: &points[i as usize],
                         own: pen[i as usize],
@@ -434,19 +444,21 @@ impl<'a> Penalized<'a> {
                 if e.1 != u32::MAX {
                     offer(comp[i], e);
                 }
-                if comp[i] != rc {
-                    offer(rc, root_edge(i as u32));
+                if let (Some(rc), Some(e)) = (rc, root_edge(i as u32)) {
+                    if comp[i] != rc {
+                        offer(rc, e);
+                    }
                 }
             }
             let mut edges: Vec<Edge> = lightest.into_values().collect();
             edges.sort_unstable_by(|a, b| a.partial_cmp(b).expect("finite weights"));
             for (w, a, b) in edges {
                 if sets.union(a, b) {
-                    weight += w;
+                    weights.push(w);
                 }
             }
         }
-        weight
+        weights
     }
 
     /// The least of `dist(j) + pen[j]` over the points `j`, `dist(j)` being the metric from a

@@ -1,5 +1,6 @@
-//! Held and Karp's node penalties on the spanning-forest bound: the same tree argument, made
-//! to charge for what a route is and a tree is not.
+//! Held and Karp's node penalties on the spanning-forest bound and on the region bound: the
+//! same tree arguments, made to charge for what a route is and a tree is not (`region` for the
+//! regions').
 //!
 //! The forest bound (the parent module) leaves a spanning tree when each route drops its last
 //! leg, and a minimum spanning tree is free to give a task one edge or five, while in a plan
@@ -35,7 +36,8 @@ use std::num::NonZero;
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use rayon::prelude::*;
 
-use super::boruvka::{Penalized, UnionFind};
+use super::boruvka::{self, Penalized, UnionFind};
+use super::regions;
 use crate::metric::Metric;
 
 /// Subgradient steps.
@@ -66,16 +68,153 @@ pub(super) fn bound(
         return 0.0;
     }
     let graph = Graph::new(m, points, k, n);
-    let mut look = Penalized::new(&points[k..], &graph.root, per_chord);
+    let root = graph.root.as_deref();
+    let mut look = Penalized::new(&points[k..], root, per_chord);
     let pen = graph.penalties(m, points, &mut look);
     look.set(&pen);
-    let tree = look.tree_weight(&|a, b| m.dist(k + a as usize, k + b as usize));
+    let tree: f64 = look
+        .tree_edges(&|a, b| m.dist(k + a as usize, k + b as usize))
+        .iter()
+        .sum();
     let homes: Vec<f64> = (0..k)
         .into_par_iter()
         .map(|g| look.nearest(&points[g], &|j| m.dist(g, k + j as usize)).0)
         .collect();
     let base = tree - 2.0 * pen.iter().sum::<f64>();
     makespan(base, homes, n).0
+}
+
+/// The region bound (`regions`, the module's doc there) of the tasks `members` with penalties:
+/// for any `π` on them, an agent serving some of the region's tasks walks in to one and out
+/// from one, at least `h_g = min_t (d(g, t) + π_t)` each way once the penalties of the tasks
+/// at the paths' ends are added, and the paths through the region, penalized, weigh at least
+/// the penalized forest of `j` trees, less `2 Σ π`. So, with `c_g` the plain distance to the
+/// region and `P_{j,π}` the penalized tree without its `j − 1` heaviest edges,
+///
+/// ```text
+/// max(plan) ≥ min over j of max(2 c_(j), (2 (h_(1) + … + h_(j)) + P_{j,π} − 2 Σ π) / j).
+/// ```
+///
+/// The steps choose `π` on the region's own sparse graph (its nearest neighbours and its
+/// tree, so that it is connected), towards degree two counting the legs in; the bound is then
+/// evaluated exactly as the forest's is. Dense regions with few depots around them are where
+/// the region bound binds, and there, as for the forest, a tree gives some tasks one edge and
+/// others five (the clustered 1000 × 100,000 problem's best ball: 8% higher, BENCHMARKS.md).
+pub(super) fn region(
+    m: &impl Metric,
+    points: &[[f64; 3]],
+    per_chord: f64,
+    k: usize,
+    members: &[u32],
+) -> f64 {
+    let size = members.len();
+    if size < 2 || k == 0 {
+        return 0.0;
+    }
+    let sub: Vec<[f64; 3]> = members.iter().map(|&t| points[k + t as usize]).collect();
+    let node = |i: u32| k + members[i as usize] as usize;
+    let dist = |a: u32, b: u32| m.dist(node(a), node(b));
+    let mut edges = near_edges(&sub, &dist);
+    edges.extend(
+        boruvka::forest(&sub, 0)
+            .into_iter()
+            .map(|(a, b)| (a.min(b), a.max(b), dist(a, b))),
+    );
+    edges.par_sort_unstable_by(|x, y| (x.0, x.1).cmp(&(y.0, y.1)));
+    edges.dedup_by_key(|e| (e.0, e.1));
+    let graph = Graph {
+        edges,
+        root: None,
+        k,
+        n: size,
+    };
+    let mut look = Penalized::new(&sub, None, per_chord);
+    let ways = |look: &Penalized| -> Vec<(f64, u32)> {
+        (0..k)
+            .into_par_iter()
+            .map(|g| look.nearest(&points[g], &|j| m.dist(g, node(j))))
+            .collect()
+    };
+    let mut reach: Vec<f64> = ways(&look).into_iter().map(|w| w.0).collect();
+    reach.sort_by(f64::total_cmp);
+    let mut best = (f64::NEG_INFINITY, vec![0.0; size]);
+    let mut pen = vec![0.0; size];
+    let mut step = 0.0;
+    for s in 0..STEPS {
+        let tree = graph.kruskal(&pen);
+        look.set(&pen);
+        let homes = ways(&look);
+        let mut by_leg: Vec<usize> = (0..k).collect();
+        by_leg.sort_by(|&a, &b| homes[a].0.total_cmp(&homes[b].0).then(a.cmp(&b)));
+        let legs: Vec<f64> = by_leg.iter().map(|&g| homes[g].0).collect();
+        let lightest = prefix_sums(tree.iter().map(|e| e.0));
+        let offset = -2.0 * pen.iter().sum::<f64>();
+        let (estimate, working) = regions::crossing(&reach, &legs, size, &lightest, offset);
+        if estimate > best.0 {
+            best = (estimate, pen.clone());
+        }
+        if s == 0 {
+            step = FIRST_STEP * lightest[size - 1] / size as f64;
+        }
+        // The paths are the forest's first `size − working` edges; each working agent's two
+        // legs meet its nearest task.
+        let mut degree = degrees(&tree[..(size - working).min(tree.len())], size);
+        for &g in &by_leg[..working] {
+            degree[homes[g].1 as usize] += 2;
+        }
+        let mut moved = false;
+        for (p, &d) in pen.iter_mut().zip(&degree) {
+            if d != 2 {
+                *p += step * (d as f64 - 2.0);
+                moved = true;
+            }
+        }
+        if !moved {
+            break;
+        }
+        step *= DECAY;
+    }
+    penalized_region(m, points, per_chord, k, members, &best.1)
+}
+
+/// The region formula of `region`'s doc for the tasks `members` and the penalties `pen` (one
+/// per member), exactly: it holds whatever the penalties are.
+fn penalized_region(
+    m: &impl Metric,
+    points: &[[f64; 3]],
+    per_chord: f64,
+    k: usize,
+    members: &[u32],
+    pen: &[f64],
+) -> f64 {
+    let size = members.len();
+    let sub: Vec<[f64; 3]> = members.iter().map(|&t| points[k + t as usize]).collect();
+    let node = |i: u32| k + members[i as usize] as usize;
+    let mut look = Penalized::new(&sub, None, per_chord);
+    let ways = |look: &Penalized| -> Vec<f64> {
+        let mut w: Vec<f64> = (0..k)
+            .into_par_iter()
+            .map(|g| look.nearest(&points[g], &|j| m.dist(g, node(j))).0)
+            .collect();
+        w.sort_by(f64::total_cmp);
+        w
+    };
+    let reach = ways(&look);
+    look.set(pen);
+    let mut inner = look.tree_edges(&|a, b| m.dist(node(a), node(b)));
+    inner.sort_by(f64::total_cmp);
+    let legs = ways(&look);
+    let offset = -2.0 * pen.iter().sum::<f64>();
+    regions::crossing(&reach, &legs, size, &prefix_sums(inner), offset).0
+}
+
+/// `[0, w_1, w_1 + w_2, …]`.
+fn prefix_sums(weights: impl IntoIterator<Item = f64>) -> Vec<f64> {
+    let mut sums = vec![0.0];
+    for w in weights {
+        sums.push(sums[sums.len() - 1] + w);
+    }
+    sums
 }
 
 /// `min over j ≤ n of (base + the j smallest homes) / j`, and the j that attains it.
@@ -93,13 +232,42 @@ fn makespan(base: f64, mut homes: Vec<f64>, n: usize) -> (f64, usize) {
     best
 }
 
-/// The sparse graph the steps run on: task–task edges to near neighbours and each task's edge
-/// to its nearest depot.
+/// The edges from each of `tasks` to its `NEIGHBOURS` nearest (by straight line), lower end
+/// first, each once, with its length `dist`.
+fn near_edges(
+    tasks: &[[f64; 3]],
+    dist: &(impl Fn(u32, u32) -> f64 + Sync),
+) -> Vec<(u32, u32, f64)> {
+    let n = tasks.len();
+    let task_tree: ImmutableKdTree<f64, 3> = ImmutableKdTree::new_from_slice(tasks);
+    let near = NonZero::new(NEIGHBOURS.min(n - 1) + 1).expect("at least one");
+    let mut pairs: Vec<(u32, u32)> = (0..n)
+        .into_par_iter()
+        .flat_map_iter(|t| {
+            task_tree
+                .nearest_n::<SquaredEuclidean>(&tasks[t], near)
+                .into_iter()
+                .map(|nb| nb.item as u32)
+                .filter(move |&u| u as usize != t)
+                .map(move |u| (u.min(t as u32), u.max(t as u32)))
+        })
+        .collect();
+    pairs.par_sort_unstable();
+    pairs.dedup();
+    pairs
+        .into_par_iter()
+        .map(|(a, b)| (a, b, dist(a, b)))
+        .collect()
+}
+
+/// The sparse graph the steps run on: task–task edges to near neighbours and, for the forest
+/// bound, each task's edge to its nearest depot.
 struct Graph {
     /// (task, task, length) with the lower task first; tasks numbered from 0.
     edges: Vec<(u32, u32, f64)>,
-    /// Each task's distance to its nearest depot: its edge to the merged depot node.
-    root: Vec<f64>,
+    /// Each task's distance to its nearest depot: its edge to the merged depot node. None for a
+    /// region's tree, which has no root.
+    root: Option<Vec<f64>>,
     k: usize,
     n: usize,
 }
@@ -107,26 +275,8 @@ struct Graph {
 impl Graph {
     fn new(m: &impl Metric, points: &[[f64; 3]], k: usize, n: usize) -> Graph {
         let tasks = &points[k..];
-        let task_tree: ImmutableKdTree<f64, 3> = ImmutableKdTree::new_from_slice(tasks);
         let depot_tree: ImmutableKdTree<f64, 3> = ImmutableKdTree::new_from_slice(&points[..k]);
-        let near = NonZero::new(NEIGHBOURS.min(n - 1) + 1).expect("at least one");
-        let mut pairs: Vec<(u32, u32)> = (0..n)
-            .into_par_iter()
-            .flat_map_iter(|t| {
-                task_tree
-                    .nearest_n::<SquaredEuclidean>(&tasks[t], near)
-                    .into_iter()
-                    .map(|nb| nb.item as u32)
-                    .filter(move |&u| u as usize != t)
-                    .map(move |u| (u.min(t as u32), u.max(t as u32)))
-            })
-            .collect();
-        pairs.par_sort_unstable();
-        pairs.dedup();
-        let edges = pairs
-            .into_par_iter()
-            .map(|(a, b)| (a, b, m.dist(k + a as usize, k + b as usize)))
-            .collect();
+        let edges = near_edges(tasks, &|a, b| m.dist(k + a as usize, k + b as usize));
         let root = (0..n)
             .into_par_iter()
             .map(|t| {
@@ -134,7 +284,12 @@ impl Graph {
                 m.dist(g, k + t)
             })
             .collect();
-        Graph { edges, root, k, n }
+        Graph {
+            edges,
+            root: Some(root),
+            k,
+            n,
+        }
     }
 
     /// The penalties of the best of the subgradient steps, by the sparse estimate; `look`
@@ -145,7 +300,9 @@ impl Graph {
         let mut best = (f64::NEG_INFINITY, pen.clone());
         let mut step = 0.0;
         for s in 0..STEPS {
-            let (tree, mut degree) = self.kruskal(&pen);
+            let edges = self.kruskal(&pen);
+            let tree: f64 = edges.iter().map(|e| e.0).sum();
+            let mut degree = degrees(&edges, n);
             look.set(&pen);
             let (homes, nearest): (Vec<f64>, Vec<u32>) = (0..k)
                 .into_par_iter()
@@ -180,29 +337,30 @@ impl Graph {
         best.1
     }
 
-    /// The penalized minimum spanning tree of the sparse graph (the root node is `n`): its
-    /// weight and each task's degree in it.
-    fn kruskal(&self, pen: &[f64]) -> (f64, Vec<u32>) {
+    /// The penalized minimum spanning forest of the sparse graph (with the root, node `n`, if
+    /// there is one): its edges (weight, ends) in Kruskal's order, lightest first.
+    fn kruskal(&self, pen: &[f64]) -> Vec<(f64, u32, u32)> {
         let n = self.n;
         let m = self.edges.len();
-        let mut order: Vec<(f64, u32)> = (0..(m + n) as u32)
+        let roots = self.root.as_ref().map_or(0, Vec::len);
+        let mut order: Vec<(f64, u32)> = (0..(m + roots) as u32)
             .into_par_iter()
             .map(|e| {
                 let i = e as usize;
-                let w = if i < m {
-                    let (a, b, d) = self.edges[i];
-                    d + (pen[a as usize] + pen[b as usize])
-                } else {
-                    self.root[i - m] + pen[i - m]
+                let w = match &self.root {
+                    Some(root) if i >= m => root[i - m] + pen[i - m],
+                    _ => {
+                        let (a, b, d) = self.edges[i];
+                        d + (pen[a as usize] + pen[b as usize])
+                    }
                 };
                 (w, e)
             })
             .collect();
         order.par_sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        let mut sets = UnionFind::new(n + 1);
-        let mut degree = vec![0u32; n];
-        let mut total = 0.0;
-        let mut joined = 0;
+        let nodes = n + usize::from(roots > 0);
+        let mut sets = UnionFind::new(nodes);
+        let mut tree = Vec::with_capacity(nodes - 1);
         for &(w, e) in &order {
             let i = e as usize;
             let (a, b) = if i < m {
@@ -211,35 +369,46 @@ impl Graph {
                 ((i - m) as u32, n as u32)
             };
             if sets.union(a, b) {
-                total += w;
-                degree[a as usize] += 1;
-                if (b as usize) < n {
-                    degree[b as usize] += 1;
-                }
-                joined += 1;
-                if joined == n {
+                tree.push((w, a, b));
+                if tree.len() == nodes - 1 {
                     break;
                 }
             }
         }
-        (total, degree)
+        tree
     }
+}
+
+/// Each task's degree in `edges` (node `n`, the root, not counted).
+fn degrees(edges: &[(f64, u32, u32)], n: usize) -> Vec<u32> {
+    let mut degree = vec![0u32; n];
+    for &(_, a, b) in edges {
+        for x in [a, b] {
+            if (x as usize) < n {
+                degree[x as usize] += 1;
+            }
+        }
+    }
+    degree
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::bound::tests::{bound_on, brute_force_makespan, nearest_depot_makespan, plane};
+    use crate::metric::neighbors::Candidates;
     use crate::metric::{Euclid, Geographic, EARTH_RADIUS_M};
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
-    /// Kruskal on the complete graph of `n` points and the root (node `n`).
-    fn complete_tree(dist: impl Fn(usize, usize) -> f64, pen: &[f64], root: &[f64]) -> f64 {
+    /// Kruskal on the complete graph of `n` points and, if there is one, the root (node `n`).
+    fn complete_tree(dist: impl Fn(usize, usize) -> f64, pen: &[f64], root: Option<&[f64]>) -> f64 {
         let n = pen.len();
         let mut edges: Vec<(f64, usize, usize)> = Vec::new();
         for a in 0..n {
-            edges.push((root[a] + pen[a], a, n));
+            if let Some(root) = root {
+                edges.push((root[a] + pen[a], a, n));
+            }
             for b in a + 1..n {
                 edges.push((dist(a, b) + pen[a] + pen[b], a, b));
             }
@@ -251,6 +420,18 @@ mod tests {
             .filter(|e| sets.union(e.1 as u32, e.2 as u32))
             .map(|e| e.0)
             .sum()
+    }
+
+    /// The region bound of `members` without penalties, from their exact tree.
+    fn plain_region(m: &impl Metric, p: &[[f64; 3]], k: usize, members: &[u32]) -> f64 {
+        let sub: Vec<[f64; 3]> = members.iter().map(|&t| p[k + t as usize]).collect();
+        let node = |i: u32| k + members[i as usize] as usize;
+        let mut inner: Vec<f64> = boruvka::forest(&sub, 0)
+            .iter()
+            .map(|&(a, b)| m.dist(node(a), node(b)))
+            .collect();
+        inner.sort_by(f64::total_cmp);
+        regions::region(m, p, k, members, &inner)
     }
 
     fn close(a: f64, b: f64) -> bool {
@@ -285,14 +466,21 @@ mod tests {
             let scale = dist(1, 2).max(1e-9);
             let pen: Vec<f64> = (0..n).map(|_| rng.random_range(-scale..scale)).collect();
             let root: Vec<f64> = (0..n).map(|t| dist(0, t + 1)).collect();
-            let mut look = Penalized::new(&spatial[1..], &root, per_chord);
+            // With the root (the forest's tree) and without (a region's).
+            for root in [Some(&root[..]), None] {
+                let mut look = Penalized::new(&spatial[1..], root, per_chord);
+                look.set(&pen);
+                let edges = look.tree_edges(&|a, b| dist(a as usize + 1, b as usize + 1));
+                assert_eq!(edges.len(), n - usize::from(root.is_none()));
+                let tree: f64 = edges.iter().sum();
+                let want = complete_tree(|a, b| dist(a + 1, b + 1), &pen, root);
+                assert!(
+                    close(tree, want),
+                    "case {case}: tree {tree}, Kruskal {want}"
+                );
+            }
+            let mut look = Penalized::new(&spatial[1..], Some(&root), per_chord);
             look.set(&pen);
-            let tree = look.tree_weight(&|a, b| dist(a as usize + 1, b as usize + 1));
-            let want = complete_tree(|a, b| dist(a + 1, b + 1), &pen, &root);
-            assert!(
-                close(tree, want),
-                "case {case}: tree {tree}, Kruskal {want}"
-            );
             let (home, _) = look.nearest(&spatial[0], &|j| dist(0, j as usize + 1));
             let want = (0..n)
                 .map(|t| dist(0, t + 1) + pen[t])
@@ -361,6 +549,125 @@ mod tests {
         assert!(
             penalized > 1.05 * forest,
             "penalized {penalized}, forest {forest}"
+        );
+        let plan = nearest_depot_makespan(&m, &pts, k, n);
+        assert!(penalized <= plan, "bound {penalized}, a plan {plan}");
+    }
+
+    #[test]
+    fn the_penalized_region_bound_never_exceeds_the_optimum_of_tiny_problems() {
+        // Depots spread wide and tasks in one or two tight clusters, as for the ball bound;
+        // the region is every task, or a random part of them.
+        let mut rng = ChaCha8Rng::seed_from_u64(17);
+        let mut above = 0;
+        for case in 0..300 {
+            let k = rng.random_range(1..4);
+            let n = rng.random_range(2..8);
+            let sphere = case % 3 == 2;
+            let (side, spread) = if sphere { (60.0, 4.0) } else { (40.0, 2.0) };
+            let centres = [
+                [rng.random_range(0.0..side), rng.random_range(0.0..side)],
+                [rng.random_range(0.0..side), rng.random_range(0.0..side)],
+            ];
+            let pts: Vec<[f64; 2]> = (0..k + n)
+                .map(|i| {
+                    let c = centres[i % (1 + case % 2)];
+                    if i < k {
+                        [rng.random_range(0.0..side), rng.random_range(0.0..side)]
+                    } else {
+                        [
+                            c[0] + rng.random_range(-spread..spread),
+                            c[1] + rng.random_range(-spread..spread),
+                        ]
+                    }
+                })
+                .collect();
+            let mut members: Vec<u32> = (0..n as u32).filter(|_| rng.random_bool(0.7)).collect();
+            if members.len() < 2 || case % 4 == 0 {
+                members = (0..n as u32).collect();
+            }
+            // Any penalties give a bound: some of both signs, as large as the gaps.
+            let unit: Vec<f64> = members
+                .iter()
+                .map(|_| rng.random_range(-1.0..1.0))
+                .collect();
+            let (penalized, plain, random, opt) = if sphere {
+                let g = Geographic::new(&pts);
+                let spatial = g.unit_vectors();
+                let pen: Vec<f64> = unit.iter().map(|u| u * g.dist(k, k + 1)).collect();
+                (
+                    region(&g, &spatial, EARTH_RADIUS_M, k, &members),
+                    plain_region(&g, &spatial, k, &members),
+                    penalized_region(&g, &spatial, EARTH_RADIUS_M, k, &members, &pen),
+                    brute_force_makespan(&g, k, n),
+                )
+            } else {
+                let m = Euclid::new(pts.clone());
+                let spatial = plane(&pts);
+                let pen: Vec<f64> = unit.iter().map(|u| u * m.dist(k, k + 1)).collect();
+                (
+                    region(&m, &spatial, 1.0, k, &members),
+                    plain_region(&m, &spatial, k, &members),
+                    penalized_region(&m, &spatial, 1.0, k, &members, &pen),
+                    brute_force_makespan(&m, k, n),
+                )
+            };
+            for (what, bound) in [("chosen", penalized), ("random", random)] {
+                assert!(
+                    bound <= opt * (1.0 + 1e-12),
+                    "case {case}: region bound with {what} penalties {bound} > optimum {opt}"
+                );
+            }
+            if penalized > plain * (1.0 + 1e-9) {
+                above += 1;
+            }
+        }
+        assert!(
+            above > 20,
+            "the penalties raised the region bound {above} times"
+        );
+    }
+
+    #[test]
+    fn penalties_raise_the_best_ball_of_a_clustered_map_and_stay_below_a_plan() {
+        // 100 depots over a 100 × 100 square and 8000 tasks around 16 random centres with a
+        // spread of 4, as `mtsp gen --layout clustered` draws them.
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let (k, n) = (100, 8000);
+        let mut square = || [rng.random_range(0.0..100.0), rng.random_range(0.0..100.0)];
+        let mut pts: Vec<[f64; 2]> = (0..k).map(|_| square()).collect();
+        let centres: Vec<[f64; 2]> = (0..16).map(|_| square()).collect();
+        for _ in 0..n {
+            let c = centres[rng.random_range(0..centres.len())];
+            let (a, r) = (
+                rng.random_range(0.0..std::f64::consts::TAU),
+                4.0 * (-2.0 * rng.random_range(f64::MIN_POSITIVE..1.0).ln()).sqrt(),
+            );
+            pts.push([
+                (c[0] + r * a.cos()).clamp(0.0, 100.0),
+                (c[1] + r * a.sin()).clamp(0.0, 100.0),
+            ]);
+        }
+        let m = Euclid::new(pts.clone());
+        let spatial = plane(&pts);
+        let cands = Candidates::spatial(&spatial, k, 1, 0);
+        let certificate = super::super::certificate(
+            &m,
+            super::super::Points::Spatial(&spatial),
+            &cands,
+            k,
+            n,
+            true,
+        );
+        let ball = &certificate.regions[0];
+        let plain = plain_region(&m, &spatial, k, ball);
+        assert!(plain <= certificate.value * (1.0 + 1e-12));
+        // Above every bound without penalties (here the forest's, 1% above the ball's).
+        let penalized = region(&m, &spatial, 1.0, k, ball);
+        assert!(
+            penalized > 1.05 * certificate.value,
+            "penalized {penalized}, plain {plain}, the bounds without penalties {}",
+            certificate.value
         );
         let plan = nearest_depot_makespan(&m, &pts, k, n);
         assert!(penalized <= plan, "bound {penalized}, a plan {plan}");

@@ -100,9 +100,32 @@ pub(crate) enum Points<'a> {
     Table,
 }
 
+/// How many of the regions whose bounds come highest `penalized` tries again with penalties.
+const REGIONS_PENALIZED: usize = 3;
+
+/// Regions whose bound without penalties is below this share of the best bound are not tried
+/// with them: penalties raise the best balls of clustered maps by 8% to 9% and the forest about
+/// as much (BENCHMARKS.md), so such a region would not catch up (uniform 1000 × 100,000: the
+/// best balls at 0.886 of the forest, their penalties 0.8 s for nothing).
+const REGIONS_PENALIZED_MIN_SHARE: f64 = 0.9;
+
+/// Regions holding more than this share of the tasks are not tried with penalties: the
+/// forest's penalties already cover them, at the same cost (uniform 1000 × 100,000: the largest
+/// cluster's penalized bound was 0.35% above the forest's, for 2.1 s more).
+const REGIONS_PENALIZED_MAX_SHARE: f64 = 0.5;
+
+/// The best proved bound on the makespan of any plan, and where it may be raised further.
+pub(crate) struct Certificate {
+    pub(crate) value: f64,
+    /// The tasks of the regions (`regions`) whose bounds came highest, highest first: where
+    /// `penalized` tries penalties.
+    pub(crate) regions: Vec<Vec<u32>>,
+}
+
 /// The best proved bound on the makespan of any plan: the spanning-forest bound over the agents
 /// that can work, and with `triangle` (the metric obeys the triangle inequality) the round-trip
 /// bound and, from coordinates, the region bound too.
+#[cfg(test)]
 pub(crate) fn lower_bound(
     m: &impl Metric,
     points: Points,
@@ -111,8 +134,23 @@ pub(crate) fn lower_bound(
     n: usize,
     triangle: bool,
 ) -> f64 {
+    certificate(m, points, cands, k, n, triangle).value
+}
+
+/// `lower_bound`, with the regions that gave the highest region bounds.
+pub(crate) fn certificate(
+    m: &impl Metric,
+    points: Points,
+    cands: &Candidates,
+    k: usize,
+    n: usize,
+    triangle: bool,
+) -> Certificate {
     if n == 0 {
-        return 0.0;
+        return Certificate {
+            value: 0.0,
+            regions: Vec::new(),
+        };
     }
     let round_trip = if triangle {
         (0..n)
@@ -127,26 +165,54 @@ pub(crate) fn lower_bound(
     );
     let regions = match points {
         Points::Spatial(p) if triangle => {
-            regions::bound(m, p, k, &paths.tree).max(regions::balls(m, p, k, &paths.tree))
+            let (clusters, balls) = rayon::join(
+                || regions::bound(m, p, k, &paths.tree),
+                || regions::balls(m, p, k, &paths.tree),
+            );
+            let mut all = balls;
+            all.push(clusters);
+            all.sort_by(|a, b| b.0.total_cmp(&a.0));
+            all
         }
-        _ => 0.0,
+        _ => Vec::new(),
     };
-    forest_bound(m, &points, &ends, &paths, k, n)
-        .max(regions)
-        .max(round_trip)
+    let region = regions.first().map_or(0.0, |r| r.0);
+    let value = forest_bound(m, &points, &ends, &paths, k, n)
+        .max(region)
+        .max(round_trip);
+    let largest = (REGIONS_PENALIZED_MAX_SHARE * n as f64) as usize;
+    Certificate {
+        value,
+        regions: regions
+            .into_iter()
+            .filter(|r| r.0 >= REGIONS_PENALIZED_MIN_SHARE * value && r.1.len() <= largest)
+            .map(|r| r.1)
+            .take(REGIONS_PENALIZED)
+            .collect(),
+    }
 }
 
-/// The spanning-forest bound with Held and Karp's penalties (`held_karp`), for symmetric metrics
-/// on `points` (depots first) where no two nodes are nearer than `per_chord` times their
-/// straight-line distance.
+/// The spanning-forest bound and the region bound of each of `regions` with Held and Karp's
+/// penalties (`held_karp`), for symmetric metrics on `points` (depots first) where no two nodes
+/// are nearer than `per_chord` times their straight-line distance.
 pub(crate) fn penalized(
     m: &impl Metric,
     points: &[[f64; 3]],
     per_chord: f64,
     k: usize,
     n: usize,
+    regions: &[Vec<u32>],
 ) -> f64 {
-    held_karp::bound(m, points, per_chord, k, n)
+    let (forest, region) = rayon::join(
+        || held_karp::bound(m, points, per_chord, k, n),
+        || {
+            regions
+                .par_iter()
+                .map(|r| held_karp::region(m, points, per_chord, k, r))
+                .reduce(|| 0.0, f64::max)
+        },
+    );
+    forest.max(region)
 }
 
 /// The spanning-forest bound with the agents' ends (see the module's doc): the least T that the
@@ -373,6 +439,11 @@ mod tests {
             .iter()
             .map(|&(u, v)| weight(m, u as usize, v as usize))
             .sum()
+    }
+
+    /// The highest of the balls' bounds (0 with none).
+    pub(super) fn best(balls: Vec<(f64, Vec<u32>)>) -> f64 {
+        balls.first().map_or(0.0, |b| b.0)
     }
 
     fn close(a: f64, b: f64) -> bool {
@@ -603,7 +674,7 @@ mod tests {
             let m = Euclid::new(pts.clone());
             let spatial = plane(&pts);
             let tree = Paths::new(&m, &Points::Spatial(&spatial), k, n).tree;
-            let region = regions::bound(&m, &spatial, k, &tree);
+            let region = regions::bound(&m, &spatial, k, &tree).0;
             let opt = brute_force_makespan(&m, k, n);
             assert!(
                 region <= opt * (1.0 + 1e-12),
@@ -652,7 +723,7 @@ mod tests {
                 let spatial = g.unit_vectors();
                 let tree = Paths::new(&g, &Points::Spatial(&spatial), k, n).tree;
                 (
-                    regions::balls(&g, &spatial, k, &tree),
+                    best(regions::balls(&g, &spatial, k, &tree)),
                     brute_force_makespan(&g, k, n),
                     farthest_round_trip(&g, k, n),
                 )
@@ -661,7 +732,7 @@ mod tests {
                 let spatial = plane(&pts);
                 let tree = Paths::new(&m, &Points::Spatial(&spatial), k, n).tree;
                 (
-                    regions::balls(&m, &spatial, k, &tree),
+                    best(regions::balls(&m, &spatial, k, &tree)),
                     brute_force_makespan(&m, k, n),
                     farthest_round_trip(&m, k, n),
                 )
@@ -704,8 +775,8 @@ mod tests {
         let m = Euclid::new(pts.clone());
         let spatial = plane(&pts);
         let tree = Paths::new(&m, &Points::Spatial(&spatial), k, n).tree;
-        let ball = regions::balls(&m, &spatial, k, &tree);
-        let clusters = regions::bound(&m, &spatial, k, &tree);
+        let ball = best(regions::balls(&m, &spatial, k, &tree));
+        let clusters = regions::bound(&m, &spatial, k, &tree).0;
         let lb = bound_on(&m, Some(&spatial), k, n, true);
         assert!(ball > 1.02 * clusters, "ball {ball}, clusters {clusters}");
         assert!(

@@ -34,8 +34,14 @@ const FINEST_PER_AGENT: usize = 4;
 const PER_LEVEL: usize = 64;
 
 /// The best region bound over the clusters tried, from the tasks' minimum spanning tree `tree`
-/// (lightest first, tasks numbered from 0) and the nodes' coordinates `p` (depots first).
-pub(super) fn bound(m: &impl Metric, p: &[[f64; 3]], k: usize, tree: &[(u32, u32, f64)]) -> f64 {
+/// (lightest first, tasks numbered from 0) and the nodes' coordinates `p` (depots first), with
+/// the tasks of the cluster that gives it.
+pub(super) fn bound(
+    m: &impl Metric,
+    p: &[[f64; 3]],
+    k: usize,
+    tree: &[(u32, u32, f64)],
+) -> (f64, Vec<u32>) {
     let n = p.len() - k;
     let mut levels = Vec::new();
     let mut clusters = (FINEST_PER_AGENT * k).min(n.saturating_sub(1));
@@ -45,7 +51,7 @@ pub(super) fn bound(m: &impl Metric, p: &[[f64; 3]], k: usize, tree: &[(u32, u32
     }
     let mut sets = UnionFind::new(n);
     let mut joined = 0;
-    let mut best = 0.0f64;
+    let mut best = (0.0f64, Vec::new());
     for clusters in levels {
         // The lightest n − clusters edges join the tasks into `clusters` components.
         while joined < n - clusters {
@@ -85,8 +91,11 @@ pub(super) fn bound(m: &impl Metric, p: &[[f64; 3]], k: usize, tree: &[(u32, u32
             .par_iter()
             .zip(&inner)
             .map(|(r, w)| region(m, p, k, r, w))
-            .reduce(|| 0.0, f64::max);
-        best = best.max(level);
+            .enumerate()
+            .reduce(|| (0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
+        if level.1 > best.0 {
+            best = (level.1, std::mem::take(&mut members[level.0]));
+        }
     }
     best
 }
@@ -121,12 +130,18 @@ const BALL_MAX_TASKS: usize = 100_000;
 /// cluster). Any set of tasks gives a valid bound, but each needs its own minimum spanning tree:
 /// every ball is first estimated from the tasks' tree `tree` (its edges inside the ball, which
 /// may miss links that leave it, and the agents' distances to the ball's sphere, not to its
-/// tasks), and only the highest estimates get their exact tree and distances.
-pub(super) fn balls(m: &impl Metric, p: &[[f64; 3]], k: usize, tree: &[(u32, u32, f64)]) -> f64 {
+/// tasks), and only the highest estimates get their exact tree and distances. Returns those
+/// balls' exact bounds with their tasks, highest first.
+pub(super) fn balls(
+    m: &impl Metric,
+    p: &[[f64; 3]],
+    k: usize,
+    tree: &[(u32, u32, f64)],
+) -> Vec<(f64, Vec<u32>)> {
     let tasks = &p[k..];
     let n = tasks.len();
     if n < 2 {
-        return 0.0;
+        return Vec::new();
     }
     let extent = (0..3)
         .map(|axis| {
@@ -139,7 +154,7 @@ pub(super) fn balls(m: &impl Metric, p: &[[f64; 3]], k: usize, tree: &[(u32, u32
         })
         .fold(0.0, f64::max);
     if extent <= 0.0 {
-        return 0.0;
+        return Vec::new();
     }
     // The tree's edges by their lower end, so a ball collects its inner edges in O(ball).
     let mut first = vec![0usize; n + 1];
@@ -206,12 +221,12 @@ pub(super) fn balls(m: &impl Metric, p: &[[f64; 3]], k: usize, tree: &[(u32, u32
         .collect();
     estimates.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
     estimates.truncate(BALLS_EXACT);
-    estimates
+    let mut exact: Vec<(f64, Vec<u32>)> = estimates
         .par_iter()
-        .map(|&(_, i)| {
+        .filter_map(|&(_, i)| {
             let r = members(&candidates[i]);
             if r.len() < 2 || r.len() > BALL_MAX_TASKS {
-                return 0.0;
+                return None;
             }
             let points: Vec<[f64; 3]> = r.iter().map(|&t| tasks[t as usize]).collect();
             let mut inner: Vec<f64> = boruvka::forest(&points, 0)
@@ -219,9 +234,11 @@ pub(super) fn balls(m: &impl Metric, p: &[[f64; 3]], k: usize, tree: &[(u32, u32
                 .map(|&(u, v)| weight(m, k + r[u as usize] as usize, k + r[v as usize] as usize))
                 .collect();
             inner.sort_by(f64::total_cmp);
-            region(m, p, k, &r, &inner)
+            Some((region(m, p, k, &r, &inner), r))
         })
-        .reduce(|| 0.0, f64::max)
+        .collect();
+    exact.sort_by(|a, b| b.0.total_cmp(&a.0));
+    exact
 }
 
 /// How many ball centres a problem of `n` tasks tries.
@@ -236,7 +253,7 @@ fn dist(a: &[f64; 3], b: &[f64; 3]) -> f64 {
 }
 
 /// The bound from one region: its tasks `r` and its tree's edge weights `inner`, lightest first.
-fn region(m: &impl Metric, p: &[[f64; 3]], k: usize, r: &[u32], inner: &[f64]) -> f64 {
+pub(super) fn region(m: &impl Metric, p: &[[f64; 3]], k: usize, r: &[u32], inner: &[f64]) -> f64 {
     let points: Vec<[f64; 3]> = r.iter().map(|&t| p[k + t as usize]).collect();
     let near: ImmutableKdTree<f64, 3> = ImmutableKdTree::new_from_slice(&points);
     let mut reach: Vec<f64> = (0..k)
@@ -259,12 +276,30 @@ fn crossing_bound(reach: &[f64], size: usize, inner: &[f64]) -> f64 {
     for &w in inner {
         lightest.push(lightest[lightest.len() - 1] + w);
     }
-    let (mut best, mut crossing) = (f64::INFINITY, 0.0);
+    crossing(reach, reach, size, &lightest, 0.0).0
+}
+
+/// `min over j of max(2 reach_(j), (2 (legs_(1) + … + legs_(j)) + lightest[size − j] + offset) / j)`
+/// and the j that attains it: the region formula with each serving agent's two legs into the
+/// region priced `legs` (ascending) and the paths through it `lightest[e]` (the weight of its
+/// tree's e lightest edges) plus `offset`; with penalties (`held_karp::region`) the legs and the
+/// tree are penalized and `offset` takes the penalties back.
+pub(super) fn crossing(
+    reach: &[f64],
+    legs: &[f64],
+    size: usize,
+    lightest: &[f64],
+    offset: f64,
+) -> (f64, usize) {
+    let (mut best, mut crossing) = ((f64::INFINITY, 0), 0.0);
     for j in 1..=reach.len().min(size) {
-        crossing += reach[j - 1];
+        crossing += legs[j - 1];
         let paths = lightest[size - j];
-        let share = (2.0 * crossing + paths) / j as f64;
-        best = best.min((2.0 * reach[j - 1]).max(share));
+        let share = (2.0 * crossing + paths + offset) / j as f64;
+        let value = (2.0 * reach[j - 1]).max(share);
+        if value < best.0 {
+            best = (value, j);
+        }
     }
     best
 }
