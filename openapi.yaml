@@ -1553,7 +1553,7 @@ components:
             bound with Held and Karp's node penalties, which charge a tree for tasks that do not
             have exactly two edges, as every task in a plan has (a tenth above the plain forest
             bound on a uniform 1000 × 100,000 problem), and the same penalties in the bound of
-            the best few clusters and balls of tasks (8% to 9% above their plain bound on
+            the best few clusters and balls of tasks (4% to 9% above their plain bound on
             clustered maps). Absent only when a stop came before the distances existed.
           example: 5.89
         gap:

@@ -99,7 +99,7 @@ pub(super) fn bound(
 /// tree, so that it is connected), towards degree two counting the legs in; the bound is then
 /// evaluated exactly as the forest's is. Dense regions with few depots around them are where
 /// the region bound binds, and there, as for the forest, a tree gives some tasks one edge and
-/// others five (the clustered 1000 × 100,000 problem's best ball: 8% higher, BENCHMARKS.md).
+/// others five (the clustered 1000 × 100,000 problem's best ball: 9% higher, BENCHMARKS.md).
 pub(super) fn region(
     m: &impl Metric,
     points: &[[f64; 3]],

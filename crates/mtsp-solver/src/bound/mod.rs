@@ -104,7 +104,7 @@ pub(crate) enum Points<'a> {
 const REGIONS_PENALIZED: usize = 3;
 
 /// Regions whose bound without penalties is below this share of the best bound are not tried
-/// with them: penalties raise the best balls of clustered maps by 8% to 9% and the forest about
+/// with them: penalties raise the best regions of clustered maps by 4% to 9% and the forest about
 /// as much (BENCHMARKS.md), so such a region would not catch up (uniform 1000 × 100,000: the
 /// best balls at 0.886 of the forest, their penalties 0.8 s for nothing).
 const REGIONS_PENALIZED_MIN_SHARE: f64 = 0.9;
