@@ -71,7 +71,20 @@ pub(super) fn bound(
     let root = graph.root.as_deref();
     let mut look = Penalized::new(&points[k..], root, per_chord);
     let pen = graph.penalties(m, points, &mut look);
-    look.set(&pen);
+    penalized_forest(m, points, k, n, &mut look, &pen)
+}
+
+/// The forest formula of the module's doc for the penalties `pen` (one per task), exactly, with
+/// `look` over the tasks and their edges to the root: it holds whatever the penalties are.
+fn penalized_forest(
+    m: &impl Metric,
+    points: &[[f64; 3]],
+    k: usize,
+    n: usize,
+    look: &mut Penalized,
+    pen: &[f64],
+) -> f64 {
+    look.set(pen);
     let tree: f64 = look
         .tree_edges(&|a, b| m.dist(k + a as usize, k + b as usize))
         .iter()
@@ -99,7 +112,7 @@ pub(super) fn bound(
 /// tree, so that it is connected), towards degree two counting the legs in; the bound is then
 /// evaluated exactly as the forest's is. Dense regions with few depots around them are where
 /// the region bound binds, and there, as for the forest, a tree gives some tasks one edge and
-/// others five (the clustered 1000 × 100,000 problem's best ball: 9% higher, BENCHMARKS.md).
+/// others five (the clustered 1000 × 100,000 problem's best region: 9% higher, BENCHMARKS.md).
 pub(super) fn region(
     m: &impl Metric,
     points: &[[f64; 3]],
@@ -501,11 +514,26 @@ mod tests {
             let pts: Vec<[f64; 2]> = (0..k + n)
                 .map(|_| [rng.random_range(0.0..side), rng.random_range(0.0..side)])
                 .collect();
-            let (penalized, opt, forest) = if sphere {
+            // Any penalties give a bound: some of both signs, as large as the gaps.
+            let unit: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
+            fn random(
+                m: &impl Metric,
+                spatial: &[[f64; 3]],
+                per_chord: f64,
+                (k, n): (usize, usize),
+                unit: &[f64],
+            ) -> f64 {
+                let root = Graph::new(m, spatial, k, n).root.expect("a root");
+                let mut look = Penalized::new(&spatial[k..], Some(&root), per_chord);
+                let pen: Vec<f64> = unit.iter().map(|u| u * m.dist(k, k + 1)).collect();
+                penalized_forest(m, spatial, k, n, &mut look, &pen)
+            }
+            let (penalized, random, opt, forest) = if sphere {
                 let g = Geographic::new(&pts);
                 let spatial = g.unit_vectors();
                 (
                     bound(&g, &spatial, EARTH_RADIUS_M, k, n),
+                    random(&g, &spatial, EARTH_RADIUS_M, (k, n), &unit),
                     brute_force_makespan(&g, k, n),
                     bound_on(&g, Some(&spatial), k, n, true),
                 )
@@ -514,14 +542,17 @@ mod tests {
                 let spatial = plane(&pts);
                 (
                     bound(&m, &spatial, 1.0, k, n),
+                    random(&m, &spatial, 1.0, (k, n), &unit),
                     brute_force_makespan(&m, k, n),
                     bound_on(&m, Some(&spatial), k, n, true),
                 )
             };
-            assert!(
-                penalized <= opt * (1.0 + 1e-12),
-                "case {case}: penalized bound {penalized} > optimum {opt}"
-            );
+            for (what, bound) in [("chosen", penalized), ("random", random)] {
+                assert!(
+                    bound <= opt * (1.0 + 1e-12),
+                    "case {case}: forest bound with {what} penalties {bound} > optimum {opt}"
+                );
+            }
             if penalized > forest * (1.0 + 1e-9) {
                 above += 1;
             }
