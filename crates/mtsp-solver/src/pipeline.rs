@@ -586,7 +586,7 @@ mod tests {
             iterations: options.iterations,
             threads: options.threads.unwrap(),
             seed: options.seed,
-            lower_bound: Some(bound::lower_bound(&m, spatial, &cands, k, n, true)),
+            lower_bound: Some(bound::certificate(&m, spatial, &cands, k, n, true).value),
             shared_depot: false,
         };
         let (mut plan, ..) = descend(&m, &cands, k, plan, &mut rng, &mut watch, Some(budget));

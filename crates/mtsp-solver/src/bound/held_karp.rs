@@ -408,7 +408,9 @@ fn degrees(edges: &[(f64, u32, u32)], n: usize) -> Vec<u32> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::bound::tests::{bound_on, brute_force_makespan, nearest_depot_makespan, plane};
+    use crate::bound::tests::{
+        bound_on, brute_force_makespan, clustered_map, nearest_depot_makespan, plane,
+    };
     use crate::metric::neighbors::Candidates;
     use crate::metric::{Euclid, Geographic, EARTH_RADIUS_M};
     use rand::{Rng, SeedableRng};
@@ -661,24 +663,8 @@ mod tests {
 
     #[test]
     fn penalties_raise_the_best_ball_of_a_clustered_map_and_stay_below_a_plan() {
-        // 100 depots over a 100 × 100 square and 8000 tasks around 16 random centres with a
-        // spread of 4, as `mtsp gen --layout clustered` draws them.
-        let mut rng = ChaCha8Rng::seed_from_u64(1);
         let (k, n) = (100, 8000);
-        let mut square = || [rng.random_range(0.0..100.0), rng.random_range(0.0..100.0)];
-        let mut pts: Vec<[f64; 2]> = (0..k).map(|_| square()).collect();
-        let centres: Vec<[f64; 2]> = (0..16).map(|_| square()).collect();
-        for _ in 0..n {
-            let c = centres[rng.random_range(0..centres.len())];
-            let (a, r) = (
-                rng.random_range(0.0..std::f64::consts::TAU),
-                4.0 * (-2.0 * rng.random_range(f64::MIN_POSITIVE..1.0).ln()).sqrt(),
-            );
-            pts.push([
-                (c[0] + r * a.cos()).clamp(0.0, 100.0),
-                (c[1] + r * a.sin()).clamp(0.0, 100.0),
-            ]);
-        }
+        let pts = clustered_map(k, n);
         let m = Euclid::new(pts.clone());
         let spatial = plane(&pts);
         let cands = Candidates::spatial(&spatial, k, 1, 0);

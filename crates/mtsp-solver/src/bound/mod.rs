@@ -109,8 +109,8 @@ const REGIONS_PENALIZED: usize = 3;
 /// best balls at 0.886 of the forest, their penalties 0.8 s for nothing).
 const REGIONS_PENALIZED_MIN_SHARE: f64 = 0.9;
 
-/// Regions holding more than this share of the tasks are not tried with penalties: the
-/// forest's penalties already cover them, at the same cost (uniform 1000 × 100,000: the largest
+/// Regions holding more than this share of the tasks are not tried with penalties: they cost
+/// about what the forest's do and add little to them (uniform 1000 × 100,000: the largest
 /// cluster's penalized bound was 0.35% above the forest's, for 2.1 s more).
 const REGIONS_PENALIZED_MAX_SHARE: f64 = 0.5;
 
@@ -125,19 +125,10 @@ pub(crate) struct Certificate {
 /// The best proved bound on the makespan of any plan: the spanning-forest bound over the agents
 /// that can work, and with `triangle` (the metric obeys the triangle inequality) the round-trip
 /// bound and, from coordinates, the region bound too.
-#[cfg(test)]
-pub(crate) fn lower_bound(
-    m: &impl Metric,
-    points: Points,
-    cands: &Candidates,
-    k: usize,
-    n: usize,
-    triangle: bool,
-) -> f64 {
-    certificate(m, points, cands, k, n, triangle).value
-}
-
-/// `lower_bound`, with the regions that gave the highest region bounds.
+/// The best proved bound on the makespan of any plan: the spanning-forest bound over the agents
+/// that can work, and with `triangle` (the metric obeys the triangle inequality) the round-trip
+/// bound and, from coordinates, the region bound too; with the regions that gave the highest
+/// region bounds.
 pub(crate) fn certificate(
     m: &impl Metric,
     points: Points,
@@ -441,6 +432,27 @@ mod tests {
             .sum()
     }
 
+    /// 100 depots over a 100 × 100 square and 8000 tasks around 16 random centres with a
+    /// spread of 4, as `mtsp gen --layout clustered` draws them (seed 1): depots first.
+    pub(super) fn clustered_map(k: usize, n: usize) -> Vec<[f64; 2]> {
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let mut square = || [rng.random_range(0.0..100.0), rng.random_range(0.0..100.0)];
+        let mut pts: Vec<[f64; 2]> = (0..k).map(|_| square()).collect();
+        let centres: Vec<[f64; 2]> = (0..16).map(|_| square()).collect();
+        for _ in 0..n {
+            let c = centres[rng.random_range(0..centres.len())];
+            let (a, r) = (
+                rng.random_range(0.0..std::f64::consts::TAU),
+                4.0 * (-2.0 * rng.random_range(f64::MIN_POSITIVE..1.0).ln()).sqrt(),
+            );
+            pts.push([
+                (c[0] + r * a.cos()).clamp(0.0, 100.0),
+                (c[1] + r * a.sin()).clamp(0.0, 100.0),
+            ]);
+        }
+        pts
+    }
+
     /// The highest of the balls' bounds (0 with none).
     pub(super) fn best(balls: Vec<(f64, Vec<u32>)>) -> f64 {
         balls.first().map_or(0.0, |b| b.0)
@@ -552,7 +564,7 @@ mod tests {
             None => Candidates::scan(m, k, n, 1, 0),
         };
         let points = spatial.map_or(Points::Table, Points::Spatial);
-        lower_bound(m, points, &cands, k, n, tri)
+        certificate(m, points, &cands, k, n, tri).value
     }
 
     /// The makespan of a plan in the plane: every task to its nearest depot, each route
@@ -753,25 +765,10 @@ mod tests {
 
     #[test]
     fn a_ball_over_a_dense_part_of_the_map_beats_every_cluster_and_stays_below_a_plan() {
-        // 100 depots over a 100 × 100 square and 8000 tasks around 16 random centres with a
-        // spread of 4, as `mtsp gen --layout clustered` draws them: the clusters overlap, so
-        // no cut of the tasks' tree isolates a dense part with few depots around it.
-        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        // The clusters overlap, so no cut of the tasks' tree isolates a dense part with few
+        // depots around it.
         let (k, n) = (100, 8000);
-        let mut square = || [rng.random_range(0.0..100.0), rng.random_range(0.0..100.0)];
-        let mut pts: Vec<[f64; 2]> = (0..k).map(|_| square()).collect();
-        let centres: Vec<[f64; 2]> = (0..16).map(|_| square()).collect();
-        for _ in 0..n {
-            let c = centres[rng.random_range(0..centres.len())];
-            let (a, r) = (
-                rng.random_range(0.0..std::f64::consts::TAU),
-                4.0 * (-2.0 * rng.random_range(f64::MIN_POSITIVE..1.0).ln()).sqrt(),
-            );
-            pts.push([
-                (c[0] + r * a.cos()).clamp(0.0, 100.0),
-                (c[1] + r * a.sin()).clamp(0.0, 100.0),
-            ]);
-        }
+        let pts = clustered_map(k, n);
         let m = Euclid::new(pts.clone());
         let spatial = plane(&pts);
         let tree = Paths::new(&m, &Points::Spatial(&spatial), k, n).tree;
