@@ -449,6 +449,17 @@ mod tests {
         regions::region(m, p, k, members, &inner)
     }
 
+    /// Asserts that the bounds with the chosen and with random penalties are at most `opt`.
+    fn at_most_optimum(opt: f64, chosen: f64, random: f64, what: impl Fn() -> String) {
+        for (penalties, bound) in [("chosen", chosen), ("random", random)] {
+            assert!(
+                bound <= opt * (1.0 + 1e-12),
+                "{} with {penalties} penalties {bound} > optimum {opt}",
+                what()
+            );
+        }
+    }
+
     fn close(a: f64, b: f64) -> bool {
         (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1.0)
     }
@@ -549,12 +560,9 @@ mod tests {
                     bound_on(&m, Some(&spatial), k, n, true),
                 )
             };
-            for (what, bound) in [("chosen", penalized), ("random", random)] {
-                assert!(
-                    bound <= opt * (1.0 + 1e-12),
-                    "case {case}: forest bound with {what} penalties {bound} > optimum {opt}"
-                );
-            }
+            at_most_optimum(opt, penalized, random, || {
+                format!("case {case}: forest bound")
+            });
             if penalized > forest * (1.0 + 1e-9) {
                 above += 1;
             }
@@ -645,12 +653,9 @@ mod tests {
                     brute_force_makespan(&m, k, n),
                 )
             };
-            for (what, bound) in [("chosen", penalized), ("random", random)] {
-                assert!(
-                    bound <= opt * (1.0 + 1e-12),
-                    "case {case}: region bound with {what} penalties {bound} > optimum {opt}"
-                );
-            }
+            at_most_optimum(opt, penalized, random, || {
+                format!("case {case}: region bound")
+            });
             if penalized > plain * (1.0 + 1e-9) {
                 above += 1;
             }
