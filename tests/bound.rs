@@ -12,11 +12,13 @@ fn instances() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("instances")
 }
 
-/// The bound a solve reports, with no pass run: construction only.
-fn bound(problem: &Problem) -> f64 {
+/// The bound a solve reports, with no pass run: construction only; with `budget` (one
+/// iteration), the bound also tries Held and Karp's penalties.
+fn bound(problem: &Problem, budget: bool) -> f64 {
     let opts = Options {
         algorithm: Algorithm::Fast,
         max_passes: Some(0),
+        iterations: budget.then_some(1),
         ..Options::default()
     };
     let s = solve(problem, &opts, &mut Silent, &StopSignal::new());
@@ -30,6 +32,7 @@ fn the_bound_never_exceeds_a_best_known_makespan() {
     let csv = std::fs::read_to_string(dir.join("bks_minmax.csv")).unwrap();
     let mut checked = 0;
     let mut above_round_trip = 0;
+    let mut raised = 0;
     for line in csv.lines().skip(1) {
         let fields: Vec<&str> = line.splitn(6, ',').collect();
         let (file, salesmen, best) = (fields[2], fields[3], fields[4]);
@@ -45,12 +48,18 @@ fn the_bound_never_exceeds_a_best_known_makespan() {
             .unwrap_or_else(|e| panic!("{file}: {e}"))
             .to_problem(salesmen)
             .unwrap();
-        let lb = bound(&problem);
+        let lb = bound(&problem, false);
+        let penalized = bound(&problem, true);
         // The file prints two decimals, so the value itself may be up to 0.005 above.
-        assert!(
-            lb <= best + 0.005,
-            "{file} m={salesmen}: bound {lb} > best known {best}"
-        );
+        for value in [lb, penalized] {
+            assert!(
+                value <= best + 0.005,
+                "{file} m={salesmen}: bound {value} > best known {best}"
+            );
+        }
+        if penalized > lb * (1.0 + 1e-9) {
+            raised += 1;
+        }
         let pts = problem.points();
         let round_trip = pts[salesmen..]
             .iter()
@@ -64,6 +73,8 @@ fn the_bound_never_exceeds_a_best_known_makespan() {
     assert!(checked >= 90, "{checked} rows");
     // The forest bound is the stronger one on the rows with few salesmen.
     assert!(above_round_trip >= 10, "{above_round_trip} rows");
+    // Where routes are long the penalties raise it, and are checked.
+    assert!(raised >= 30, "the penalties raised {raised} rows");
 }
 
 #[test]
