@@ -124,14 +124,12 @@ pub(super) fn region(
     if size < 2 || k == 0 {
         return 0.0;
     }
-    let sub: Vec<[f64; 3]> = members.iter().map(|&t| points[k + t as usize]).collect();
-    let node = |i: u32| k + members[i as usize] as usize;
-    let dist = |a: u32, b: u32| m.dist(node(a), node(b));
-    let mut edges = near_edges(&sub, &dist);
+    let region = Region::new(m, points, k, members);
+    let mut edges = near_edges(&region.sub, &|a, b| region.dist(a, b));
     edges.extend(
-        boruvka::forest(&sub, 0)
+        boruvka::forest(&region.sub, 0)
             .into_iter()
-            .map(|(a, b)| (a.min(b), a.max(b), dist(a, b))),
+            .map(|(a, b)| (a.min(b), a.max(b), region.dist(a, b))),
     );
     edges.par_sort_unstable_by(|x, y| (x.0, x.1).cmp(&(y.0, y.1)));
     edges.dedup_by_key(|e| (e.0, e.1));
@@ -141,22 +139,15 @@ pub(super) fn region(
         k,
         n: size,
     };
-    let mut look = Penalized::new(&sub, None, per_chord);
-    let ways = |look: &Penalized| -> Vec<(f64, u32)> {
-        (0..k)
-            .into_par_iter()
-            .map(|g| look.nearest(&points[g], &|j| m.dist(g, node(j))))
-            .collect()
-    };
-    let mut reach: Vec<f64> = ways(&look).into_iter().map(|w| w.0).collect();
-    reach.sort_by(f64::total_cmp);
+    let mut look = Penalized::new(&region.sub, None, per_chord);
+    let reach = ascending(region.ways(&look));
     let mut best = (f64::NEG_INFINITY, vec![0.0; size]);
     let mut pen = vec![0.0; size];
     let mut step = 0.0;
     for s in 0..STEPS {
         let tree = graph.kruskal(&pen);
         look.set(&pen);
-        let homes = ways(&look);
+        let homes = region.ways(&look);
         let mut by_leg: Vec<usize> = (0..k).collect();
         by_leg.sort_by(|&a, &b| homes[a].0.total_cmp(&homes[b].0).then(a.cmp(&b)));
         let legs: Vec<f64> = by_leg.iter().map(|&g| homes[g].0).collect();
@@ -187,38 +178,69 @@ pub(super) fn region(
         }
         step *= DECAY;
     }
-    penalized_region(m, points, per_chord, k, members, &best.1)
+    penalized_region(&region, per_chord, &best.1)
 }
 
-/// The region formula of `region`'s doc for the tasks `members` and the penalties `pen` (one
-/// per member), exactly: it holds whatever the penalties are.
-fn penalized_region(
-    m: &impl Metric,
-    points: &[[f64; 3]],
-    per_chord: f64,
+/// A region's tasks as points of their own (numbered from 0 in `members`' order), for its
+/// penalized trees and the agents' ways in.
+struct Region<'a, M> {
+    m: &'a M,
+    /// All nodes, depots first.
+    points: &'a [[f64; 3]],
     k: usize,
-    members: &[u32],
-    pen: &[f64],
-) -> f64 {
-    let size = members.len();
-    let sub: Vec<[f64; 3]> = members.iter().map(|&t| points[k + t as usize]).collect();
-    let node = |i: u32| k + members[i as usize] as usize;
-    let mut look = Penalized::new(&sub, None, per_chord);
-    let ways = |look: &Penalized| -> Vec<f64> {
-        let mut w: Vec<f64> = (0..k)
+    members: &'a [u32],
+    sub: Vec<[f64; 3]>,
+}
+
+impl<'a, M: Metric> Region<'a, M> {
+    fn new(m: &'a M, points: &'a [[f64; 3]], k: usize, members: &'a [u32]) -> Region<'a, M> {
+        let sub = members.iter().map(|&t| points[k + t as usize]).collect();
+        Region {
+            m,
+            points,
+            k,
+            members,
+            sub,
+        }
+    }
+
+    /// The metric's node of the region's task `i`.
+    fn node(&self, i: u32) -> usize {
+        self.k + self.members[i as usize] as usize
+    }
+
+    fn dist(&self, a: u32, b: u32) -> f64 {
+        self.m.dist(self.node(a), self.node(b))
+    }
+
+    /// Each agent's least `d(g, t) + π_t` over the region's tasks (`look`'s penalties), and the
+    /// task that attains it.
+    fn ways(&self, look: &Penalized) -> Vec<(f64, u32)> {
+        (0..self.k)
             .into_par_iter()
-            .map(|g| look.nearest(&points[g], &|j| m.dist(g, node(j))).0)
-            .collect();
-        w.sort_by(f64::total_cmp);
-        w
-    };
-    let reach = ways(&look);
+            .map(|g| look.nearest(&self.points[g], &|j| self.m.dist(g, self.node(j))))
+            .collect()
+    }
+}
+
+/// The values of `ways`, ascending.
+fn ascending(ways: Vec<(f64, u32)>) -> Vec<f64> {
+    let mut w: Vec<f64> = ways.into_iter().map(|w| w.0).collect();
+    w.sort_by(f64::total_cmp);
+    w
+}
+
+/// The region formula of `region`'s doc for `region` and the penalties `pen` (one per task of
+/// it), exactly: it holds whatever the penalties are.
+fn penalized_region<M: Metric>(region: &Region<M>, per_chord: f64, pen: &[f64]) -> f64 {
+    let mut look = Penalized::new(&region.sub, None, per_chord);
+    let reach = ascending(region.ways(&look));
     look.set(pen);
-    let mut inner = look.tree_edges(&|a, b| m.dist(node(a), node(b)));
+    let mut inner = look.tree_edges(&|a, b| region.dist(a, b));
     inner.sort_by(f64::total_cmp);
-    let legs = ways(&look);
+    let legs = ascending(region.ways(&look));
     let offset = -2.0 * pen.iter().sum::<f64>();
-    regions::crossing(&reach, &legs, size, &prefix_sums(inner), offset).0
+    regions::crossing(&reach, &legs, region.sub.len(), &prefix_sums(inner), offset).0
 }
 
 /// `[0, w_1, w_1 + w_2, …]`.
@@ -639,7 +661,11 @@ mod tests {
                 (
                     region(&g, &spatial, EARTH_RADIUS_M, k, &members),
                     plain_region(&g, &spatial, k, &members),
-                    penalized_region(&g, &spatial, EARTH_RADIUS_M, k, &members, &pen),
+                    penalized_region(
+                        &Region::new(&g, &spatial, k, &members),
+                        EARTH_RADIUS_M,
+                        &pen,
+                    ),
                     brute_force_makespan(&g, k, n),
                 )
             } else {
@@ -649,7 +675,7 @@ mod tests {
                 (
                     region(&m, &spatial, 1.0, k, &members),
                     plain_region(&m, &spatial, k, &members),
-                    penalized_region(&m, &spatial, 1.0, k, &members, &pen),
+                    penalized_region(&Region::new(&m, &spatial, k, &members), 1.0, &pen),
                     brute_force_makespan(&m, k, n),
                 )
             };
