@@ -2,7 +2,8 @@
 //! 5% of its tasks are removed (done or cancelled), 5% new ones arrive and 2% of the agents
 //! drop out. The new problem is solved cold and warm (from the plan in operation, minus the
 //! removed tasks) at 1 s and 10 s, and each result is measured by its makespan and by the share
-//! of the kept tasks that it moves to another agent.
+//! of the kept tasks that it moves to another agent; for the cold solve at 10 s also after its
+//! routes are renumbered to match the operation (`renumbered`).
 //!
 //!     cargo run --release --example replan -- uniform --agents 1000 --tasks 5000 --seeds 3
 //!     cargo run --release --example replan -- set1 [--instances instances]
@@ -130,8 +131,8 @@ fn main() {
         Some(n) => (format!("{n} it."), format!("{} it.", 10 * n)),
         None => ("1 s".to_string(), "10 s".to_string()),
     };
-    println!("| case | start | cold @ {short} | cold @ {long} | warm @ {short} | warm @ {long} | moved: cold @ {long} | moved: warm @ {short} | moved: warm @ {long} |");
-    println!("|---|---|---|---|---|---|---|---|---|");
+    println!("| case | start | cold @ {short} | cold @ {long} | warm @ {short} | warm @ {long} | moved: cold @ {long} | moved: cold @ {long}, renumbered | moved: warm @ {short} | moved: warm @ {long} |");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
     match cli.family {
         Family::Uniform {
             agents,
@@ -189,7 +190,7 @@ fn row(name: &str, p: &Problem, seed: u64, budgets: Budgets) {
     };
     let w = warm1.warm_start.expect("a warm start reports its start");
     println!(
-        "| {name} | {:.2} (+{} unrouted) | {:.2} | {:.2} | {:.2} | {:.2} | {:.1}% | {:.1}% | {:.1}% |",
+        "| {name} | {:.2} (+{} unrouted) | {:.2} | {:.2} | {:.2} | {:.2} | {:.1}% | {:.1}% | {:.1}% | {:.1}% |",
         w.max_cost,
         w.unrouted,
         cold1.max_cost,
@@ -197,9 +198,48 @@ fn row(name: &str, p: &Problem, seed: u64, budgets: Budgets) {
         warm1.max_cost,
         warm10.max_cost,
         moved(&cold10),
+        100.0 * renumbered(&next, &start, &cold10) as f64 / kept.max(1) as f64,
         moved(&warm1),
         moved(&warm10),
     );
+}
+
+/// The kept tasks that `s` puts on another agent than `start` does once its routes are
+/// renumbered to match `start` as well as they can among agents at one depot (greedily, the
+/// largest overlap first, as the solver's own warm start does). A cold solve does not know the
+/// operation, so at a shared depot its agent numbers are arbitrary and its raw share of moved
+/// tasks counts renumbering as churn; this count does not.
+fn renumbered(p: &Problem, start: &[Vec<usize>], s: &Solution) -> usize {
+    let k = start.len();
+    let mut before = vec![usize::MAX; p.tasks().len()];
+    for (g, r) in start.iter().enumerate() {
+        for &t in r {
+            before[t] = g;
+        }
+    }
+    let mut overlap = vec![vec![0usize; k]; k];
+    for r in &s.routes {
+        for &t in r.tasks.iter().filter(|&&t| before[t] != usize::MAX) {
+            overlap[r.agent][before[t]] += 1;
+        }
+    }
+    let depot = |g: usize| p.agents()[g].depot;
+    let mut pairs: Vec<(usize, usize, usize)> = (0..k)
+        .flat_map(|r| (0..k).map(move |a| (r, a)))
+        .filter(|&(r, a)| depot(r) == depot(a))
+        .map(|(r, a)| (overlap[r][a], r, a))
+        .collect();
+    pairs.sort_unstable_by(|x, y| y.0.cmp(&x.0).then((x.1, x.2).cmp(&(y.1, y.2))));
+    let (mut route_done, mut agent_done) = (vec![false; k], vec![false; k]);
+    let mut kept = 0;
+    for (c, r, a) in pairs {
+        if !route_done[r] && !agent_done[a] {
+            route_done[r] = true;
+            agent_done[a] = true;
+            kept += c;
+        }
+    }
+    start.iter().map(Vec::len).sum::<usize>() - kept
 }
 
 fn run(p: &Problem, options: &Options) -> Solution {
