@@ -1,6 +1,6 @@
 //! Ruin: adjacent string removal in the manner of SISR, seeded half the time in a route above
-//! the target (the longest when it is alone there), where the slack that lowers the makespan
-//! has to come from.
+//! the target (the longest when it is alone there; at scale, near it), where the slack that
+//! lowers the makespan has to come from.
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -33,23 +33,37 @@ const LONG_SCALE: f64 = 2.0;
 /// iterations (1000 × 5000, BENCHMARKS.md "Re-planning").
 const DEPOT_RUIN: f64 = 0.5;
 
+/// At scale the seed routes are those above this share of the target, not only those above
+/// it. The routes at the makespan lie in regions of routes just below it, and a ruin seeded
+/// only at the top frees room where every neighbour is as full. On the clustered 1000 ×
+/// 100,000 problem with 400,000 iterations on one thread, seeds 1 to 12, the makespan ended
+/// lower on 8 (median 25.598 → 25.529) and the total lower on each seed measured, and at 60 s
+/// the median of five runs went 25.190 → 24.947; the uniform problem ended 0.4% higher at that
+/// budget (median of six) and 0.2% at 60 s, within its runs' spread. 0.985 gained about as
+/// much and lost no less at 60 s, 0.92 lost (BENCHMARKS.md, "Ruins seeded near the top").
+const SEED_SHARE_AT_SCALE: f64 = 0.97;
+
 impl<M: Metric> Worker<'_, M> {
-    /// At scale, a route above the target, uniformly, or the longest when none is: with many
-    /// routes near the makespan (1000 agents) the longest alone changes with every move among
-    /// them, and each of them has to shrink before the makespan does. Small problems (where
-    /// measured on He & Hao pcb1173 with 10 agents, spreading the seeds lost 1%) start in the
-    /// longest route.
+    /// At scale, a route above `SEED_SHARE_AT_SCALE` of the target, uniformly, or the longest
+    /// when no other is: with many routes near the makespan (1000 agents) the longest alone
+    /// changes with every move among them, and each of them has to shrink before the makespan
+    /// does. Small problems (where measured on He & Hao pcb1173 with 10 agents, spreading the
+    /// seeds lost 1%) start in the longest route.
     fn pick_long_route(&self, rng: &mut ChaCha8Rng) -> usize {
+        if self.far_scan {
+            return self.plan.loads.argmax();
+        }
         let costs = self.plan.loads.costs();
-        let above = costs.iter().filter(|&&c| c > self.target).count();
-        if above <= 1 || self.far_scan {
+        let bar = SEED_SHARE_AT_SCALE * self.target;
+        let above = costs.iter().filter(|&&c| c > bar).count();
+        if above <= 1 {
             return self.plan.loads.argmax();
         }
         let nth = rng.random_range(0..above);
         costs
             .iter()
             .enumerate()
-            .filter(|&(_, &c)| c > self.target)
+            .filter(|&(_, &c)| c > bar)
             .nth(nth)
             .map_or(self.plan.loads.argmax(), |(r, _)| r)
     }
@@ -174,7 +188,7 @@ mod tests {
     use rand::SeedableRng;
 
     #[test]
-    fn at_scale_seeds_come_from_every_route_above_the_target_and_only_from_those() {
+    fn at_scale_seeds_come_from_every_route_near_the_target_and_only_from_those() {
         // Four agents on a line, each with its own row of tasks of a different length.
         let k = 4;
         let mut pts: Vec<[f64; 2]> = (0..k).map(|g| [0.0, 10.0 * g as f64]).collect();
@@ -202,9 +216,20 @@ mod tests {
         }
         assert_eq!((picked[0], picked[2]), (0, 0), "{picked:?}");
         assert!(picked[1] > 50 && picked[3] > 50, "{picked:?}");
-        // Alone above the target, the longest is the seed route.
+        // Route 0 (cost 10) is below a target of 10.2 but within its seed share.
+        w.target = 10.2;
+        let mut picked = [0; 4];
+        for _ in 0..300 {
+            picked[w.pick_long_route(&mut rng)] += 1;
+        }
+        assert_eq!(picked[2], 0, "{picked:?}");
+        assert!(
+            picked.iter().take(2).chain(&picked[3..]).all(|&c| c > 50),
+            "{picked:?}"
+        );
+        // Alone near the target (route 3 at 16 is below 0.97 of 17), the longest is the seed.
         w.target = 17.0;
-        assert_eq!(w.pick_long_route(&mut rng), 1);
+        assert!((0..50).all(|_| w.pick_long_route(&mut rng) == 1));
     }
 
     #[test]
