@@ -124,7 +124,8 @@ pub(super) struct Worker<'a, M: Metric> {
     /// Whether the problem is small enough (`FAR_SCAN_TASKS`) for recreate to scan long
     /// routes with no task near the inserted one in full, and for ruins to start in the
     /// longest route only; at scale, many routes sit near the makespan and ruins start in any
-    /// of those near the target (`ruin::SEED_SHARE_AT_SCALE`).
+    /// of those near the target (`ruin::SEED_SHARE_AT_SCALE`), most of them walking downhill
+    /// from there (`ruin::CHAIN_SHARE`).
     far_scan: bool,
     /// Whether agents sit at separate depots, so that a ruin seeded in a long route may also
     /// free room in the routes of the seed's candidate depots (`ruin::DEPOT_RUIN`); at one

@@ -1,6 +1,7 @@
 //! Ruin: adjacent string removal in the manner of SISR, seeded half the time in a route above
 //! the target (the longest when it is alone there; at scale, near it), where the slack that
-//! lowers the makespan has to come from.
+//! lowers the makespan has to come from; at scale most of those ruins take their strings along
+//! a chain of ever lighter bordering routes instead.
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -42,6 +43,26 @@ const DEPOT_RUIN: f64 = 0.5;
 /// budget (median of six) and 0.2% at 60 s, within its runs' spread. 0.985 gained about as
 /// much and lost no less at 60 s, 0.92 lost (BENCHMARKS.md, "Ruins seeded near the top").
 const SEED_SHARE_AT_SCALE: f64 = 0.97;
+
+/// At scale, this share of the ruins seeded in a long route walk downhill instead
+/// (`Worker::chain_ruin`): from the seed's route to the lightest lighter route bordering it,
+/// then on from that one, taking from each route the string at its border with the next.
+/// Recreate then finds each string a place in the next route, where the string that route gave
+/// up left room, so one step carries work across several routes of a level region, which moves
+/// of one string at a time do only through intermediate steps that the score has to accept one
+/// by one. On the clustered 1000 × 100,000 problem with 400,000 iterations on one thread, seeds
+/// 1 to 12, the median makespan went 25.529 → 25.248 (lower on 11 of 12); on the uniform one,
+/// seeds 1 to 6, 25.162 → 24.973 (lower on each); at 60 s the clustered median of five went
+/// 24.963 → 24.713. Shares 0.3 and 1.0 ended higher than 0.6, and the border string alone (no
+/// walk) kept about half of the gain (BENCHMARKS.md, "Chains downhill").
+const CHAIN_SHARE: f64 = 0.6;
+
+/// A chain takes strings from at most this many routes (2, 3 and 6 ended within the seeds'
+/// spread of 4, 12 higher).
+const CHAIN_ROUTES: usize = 4;
+
+/// A chain ends at the first route below this share of the target: it has the room.
+const CHAIN_FLOOR: f64 = 0.9;
 
 impl<M: Metric> Worker<'_, M> {
     /// At scale, a route above `SEED_SHARE_AT_SCALE` of the target, uniformly, or the longest
@@ -98,8 +119,13 @@ impl<M: Metric> Worker<'_, M> {
         let l_max = (scale * MAX_STRING as f64).min(mean_len);
         let max_strings = (4.0 * scale * AVERAGE_REMOVED / (1.0 + l_max) - 1.0).max(1.0);
         let strings = rng.random_range(1.0..=max_strings).floor() as usize;
+        let from_depots = in_long && self.depot_ruin && rng.random_bool(DEPOT_RUIN);
+        if in_long && !self.far_scan && rng.random_bool(CHAIN_SHARE) {
+            self.chain_ruin(rng, seed, l_max);
+            return;
+        }
         let mut neighbours: Vec<u32> = vec![seed];
-        if in_long && self.depot_ruin && rng.random_bool(DEPOT_RUIN) {
+        if from_depots {
             let home = self.plan.route_of[seed as usize];
             // From each such route, the string around its task nearest the seed.
             let to_seed = |u: u32| self.m.dist(u as usize, seed as usize);
@@ -129,47 +155,99 @@ impl<M: Metric> Worker<'_, M> {
             if r == u32::MAX || self.saved_index(r as usize).is_some() {
                 continue;
             }
-            let r = r as usize;
-            let len = self.plan.tours[r].len();
-            let cap = (l_max as usize).min(len).max(1);
-            let l = rng.random_range(1..=cap);
-            let at = self.plan.pos[u as usize] as usize;
-            // A string of length l that contains position `at`.
-            let lo = at.saturating_sub(l - 1);
-            let hi = at.min(len - l);
-            let start = rng.random_range(lo..=hi);
-            self.save(r);
-            let tour = &mut self.plan.tours[r];
-            let before = if start == 0 {
-                r as u32
-            } else {
-                tour[start - 1]
-            };
-            let after = if start + l == tour.len() {
-                r as u32
-            } else {
-                tour[start + l]
-            };
-            // The route's new length by the edges the string took and the one that bridges
-            // it, not by summing the rest of the route again.
-            let mut cost = self.plan.loads.cost(r) + self.m.dist(before as usize, after as usize);
-            let mut prev = before as usize;
-            for t in tour.drain(start..start + l) {
-                cost -= self.m.dist(prev, t as usize);
-                prev = t as usize;
-                self.plan.route_of[t as usize] = u32::MAX;
-                self.removed.push(t);
-            }
-            cost -= self.m.dist(prev, after as usize);
-            if self.plan.tours[r].is_empty() {
-                cost = 0.0;
-            }
-            self.dirty.extend([before, after]);
-            self.plan.loads.set(r, cost);
-            self.plan.reindex_from(r, start);
-            self.note_emptiness(r);
+            self.take_string(rng, u, l_max);
             done += 1;
         }
+    }
+
+    /// The downhill chain (`CHAIN_SHARE`): from the seed's route, a string at its border with
+    /// the lightest lighter route that borders it (a task of it among a task's nearest), then
+    /// the same from that route, for at most `CHAIN_ROUTES` strings or until a route below
+    /// `CHAIN_FLOOR` of the target is reached; that last route gives up nothing.
+    fn chain_ruin(&mut self, rng: &mut ChaCha8Rng, seed: u32, l_max: f64) {
+        let mut r = self.plan.route_of[seed as usize] as usize;
+        let mut chain = vec![r];
+        for _ in 0..CHAIN_ROUTES {
+            let cost = self.plan.loads.cost(r);
+            // (the next route's cost, a border task of `r` drawn uniformly from those next to
+            // it, the next route), and how many border tasks were seen for that route.
+            let mut next: Option<(f64, u32, usize)> = None;
+            let mut borders = 0;
+            for &t in &self.plan.tours[r] {
+                for &u in self.cands.tasks(t as usize) {
+                    let g = self.plan.route_of[u as usize];
+                    if g == u32::MAX || chain.contains(&(g as usize)) {
+                        continue;
+                    }
+                    let g = g as usize;
+                    let c = self.plan.loads.cost(g);
+                    match next {
+                        Some((_, _, h)) if h == g => {
+                            borders += 1;
+                            if rng.random_range(0..borders) == 0 {
+                                next = Some((c, t, g));
+                            }
+                        }
+                        _ if c < cost && next.is_none_or(|n| c < n.0) => {
+                            next = Some((c, t, g));
+                            borders = 1;
+                        }
+                        _ => {}
+                    }
+                }
+            }
+            let Some((c, t, g)) = next else { break };
+            self.take_string(rng, t, l_max);
+            r = g;
+            chain.push(r);
+            if c < CHAIN_FLOOR * self.target {
+                break;
+            }
+        }
+    }
+
+    /// Removes a string of at most `l_max` tasks through task `u` from its route into
+    /// `self.removed`, saving the route first.
+    fn take_string(&mut self, rng: &mut ChaCha8Rng, u: u32, l_max: f64) {
+        let r = self.plan.route_of[u as usize] as usize;
+        let len = self.plan.tours[r].len();
+        let cap = (l_max as usize).min(len).max(1);
+        let l = rng.random_range(1..=cap);
+        let at = self.plan.pos[u as usize] as usize;
+        // A string of length l that contains position `at`.
+        let lo = at.saturating_sub(l - 1);
+        let hi = at.min(len - l);
+        let start = rng.random_range(lo..=hi);
+        self.save(r);
+        let tour = &mut self.plan.tours[r];
+        let before = if start == 0 {
+            r as u32
+        } else {
+            tour[start - 1]
+        };
+        let after = if start + l == tour.len() {
+            r as u32
+        } else {
+            tour[start + l]
+        };
+        // The route's new length by the edges the string took and the one that bridges
+        // it, not by summing the rest of the route again.
+        let mut cost = self.plan.loads.cost(r) + self.m.dist(before as usize, after as usize);
+        let mut prev = before as usize;
+        for t in tour.drain(start..start + l) {
+            cost -= self.m.dist(prev, t as usize);
+            prev = t as usize;
+            self.plan.route_of[t as usize] = u32::MAX;
+            self.removed.push(t);
+        }
+        cost -= self.m.dist(prev, after as usize);
+        if self.plan.tours[r].is_empty() {
+            cost = 0.0;
+        }
+        self.dirty.extend([before, after]);
+        self.plan.loads.set(r, cost);
+        self.plan.reindex_from(r, start);
+        self.note_emptiness(r);
     }
 }
 
@@ -304,5 +382,57 @@ mod tests {
         // too in half of those; one without them never joins the corner to another route.
         assert_eq!(touched(false), 0);
         assert!(touched(true) >= 10, "{}", touched(true));
+    }
+
+    #[test]
+    fn a_chain_walks_downhill_taking_each_routes_string_at_its_border_with_the_next() {
+        // Six routes along a line of tasks one apart, ten tasks each; route g's depot sits
+        // above its stretch at a height that falls from route 5 (the heaviest, left of route 0)
+        // through route 0 to route 4, so each route is lighter than the one on its left.
+        let k = 6;
+        let heights = [20.0, 15.0, 10.0, 5.0, 1.0, 30.0];
+        let starts = [0.0, 10.0, 20.0, 30.0, 40.0, -10.0];
+        let mut pts: Vec<[f64; 2]> = (0..k).map(|g| [starts[g] + 4.5, heights[g]]).collect();
+        let mut tours = vec![Vec::new(); k];
+        for g in 0..k {
+            for i in 0..10 {
+                tours[g].push(pts.len() as u32);
+                pts.push([starts[g] + i as f64, 0.0]);
+            }
+        }
+        let m = Euclid::new(pts.clone());
+        let cands = Candidates::planar(&pts, k, 2, 2);
+        let plan = Plan::measured(&m, tours.clone(), pts.len());
+        let costs = plan.loads.costs().to_vec();
+        assert!(
+            (0..4).all(|g| costs[g] > costs[g + 1]) && costs[5] > costs[0],
+            "{costs:?}"
+        );
+        let chained = |from: usize, target: f64, seed: u64| {
+            let mut w = Worker::new(&m, &cands, k, &plan, seed, false);
+            w.target = target;
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            w.chain_ruin(&mut rng, tours[from][3], 10.0);
+            let routes: Vec<usize> = w.saved.iter().map(|s| s.0).collect();
+            // Each route's string holds one of its last two tasks: those next to the route on
+            // its right, where the chain goes.
+            for &g in &routes {
+                assert!(
+                    tours[g][8..].iter().any(|t| w.removed.contains(t)),
+                    "route {g}: {:?}",
+                    w.removed
+                );
+            }
+            routes
+        };
+        for seed in 0..20 {
+            // Never into the heavier route 5; `CHAIN_ROUTES` strings, the last route untouched.
+            assert_eq!(chained(0, 1.0, seed), vec![0, 1, 2, 3]);
+            // Route 2 is below `CHAIN_FLOOR` of this target: the chain ends there.
+            let target = (costs[2] / CHAIN_FLOOR + costs[1] / CHAIN_FLOOR) / 2.0;
+            assert_eq!(chained(0, target, seed), vec![0, 1]);
+            // The lightest route borders only heavier ones: it has nowhere to go downhill.
+            assert_eq!(chained(4, 1.0, seed), Vec::<usize>::new());
+        }
     }
 }
