@@ -222,6 +222,13 @@ fn a_makespan_at_the_lower_bound_ends_the_improvement_phase_early() {
     assert!(s.elapsed < Duration::from_secs(30), "{:?}", s.elapsed);
 }
 
+/// How soon a stop must end a solve: the cut-off (100 ms) plus building the solution, with
+/// room for a machine busy with other work (a CI box running builds beside the tests took
+/// 2.2 s here). Unstopped, each of these solves runs for a minute or more (its time limit, or
+/// the paper's first 2-opt over 6000 tasks, measured above 120 s), so a stop that is ignored
+/// still fails.
+const PROMPT: Duration = Duration::from_secs(5);
+
 #[test]
 fn a_stop_requested_mid_run_returns_a_valid_best_so_far_quickly() {
     let problem = generate(Layout::Uniform, 200, 20_000, 100.0, 1);
@@ -247,11 +254,7 @@ fn a_stop_requested_mid_run_returns_a_valid_best_so_far_quickly() {
             .elapsed();
         assert_eq!(s.stop_reason, StopReason::Cancelled, "{algorithm:?}");
         assert!(check(&problem, &s).is_empty());
-        // The cut-off (100 ms) plus building the solution; generous for a loaded machine.
-        assert!(
-            waited < Duration::from_millis(1500),
-            "{algorithm:?} took {waited:?}"
-        );
+        assert!(waited < PROMPT, "{algorithm:?} took {waited:?}");
     }
 }
 
@@ -270,7 +273,7 @@ fn a_stop_while_paper_routes_long_clusters_is_prompt() {
     let waited = requested.join().unwrap().elapsed();
     assert_eq!(s.stop_reason, StopReason::Cancelled);
     assert!(check(&problem, &s).is_empty());
-    assert!(waited < Duration::from_millis(1500), "took {waited:?}");
+    assert!(waited < PROMPT, "took {waited:?}");
 }
 
 #[test]
@@ -294,7 +297,7 @@ fn a_stop_during_the_improvement_phase_ends_it_promptly_with_a_valid_solution() 
     let waited = requested.expect("the improvement phase reported").elapsed();
     assert_eq!(s.stop_reason, StopReason::Cancelled);
     assert!(check(&problem, &s).is_empty());
-    assert!(waited < Duration::from_millis(500), "took {waited:?}");
+    assert!(waited < PROMPT, "took {waited:?}");
 }
 
 #[test]
