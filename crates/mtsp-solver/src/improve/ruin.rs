@@ -1,7 +1,7 @@
-//! Ruin: adjacent string removal in the manner of SISR, seeded half the time in a route above
-//! the target (the longest when it is alone there; at scale, near it), where the slack that
-//! lowers the makespan has to come from; at scale most of those ruins take their strings along
-//! a chain of ever lighter bordering routes instead.
+//! Ruin: adjacent string removal in the manner of SISR, seeded half the time (at scale, most of
+//! the time) in a route above the target (the longest when it is alone there; at scale, near
+//! it), where the slack that lowers the makespan has to come from; at scale most of those ruins
+//! take their strings along a chain of ever lighter bordering routes instead.
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -34,6 +34,20 @@ const LONG_SCALE: f64 = 2.0;
 /// iterations (1000 × 5000, BENCHMARKS.md "Re-planning").
 const DEPOT_RUIN: f64 = 0.5;
 
+/// The chance that a ruin is seeded in a long route (`Worker::pick_long_route`) rather than
+/// at a task drawn uniformly.
+const LONG_SEED: f64 = 0.5;
+
+/// The same at scale, where the routes near the makespan are hundreds and most of those ruins
+/// walk downhill (`CHAIN_SHARE`): each is then a step that carries work out of the top, while
+/// a ruin seeded anywhere mostly reshuffles routes far below it. On the clustered 1000 ×
+/// 100,000 problem with 400,000 iterations on one thread, seeds 1 to 12, the median makespan
+/// went 25.265 → 25.122 with 0.9 (lower on 11 of 12), 25.168 with 0.75, and totals rose about
+/// 2%; the uniform one's seeds 1 to 6 ended lower on each; at 60 s the clustered median of five
+/// went 24.831 → 24.677 and the uniform one's of three 24.687 → 24.586 (BENCHMARKS.md, "Ruins
+/// seeded at the top, mostly").
+const LONG_SEED_AT_SCALE: f64 = 0.9;
+
 /// At scale the seed routes are those above this share of the target, not only those above
 /// it. The routes at the makespan lie in regions of routes just below it, and a ruin seeded
 /// only at the top frees room where every neighbour is as full. On the clustered 1000 ×
@@ -63,6 +77,13 @@ const CHAIN_ROUTES: usize = 4;
 
 /// A chain ends at the first route below this share of the target: it has the room.
 const CHAIN_FLOOR: f64 = 0.9;
+
+/// A task borders another route when one of its this many nearest tasks rides that route.
+/// Each step of a chain scans its route's tasks, and with all ten listed neighbours that scan
+/// was a fifth of the improvement phase on the clustered 1000 × 100,000 problem; with four the
+/// border is the part nearest the other route, the plans end no higher at a fixed budget, and
+/// a timed run does more iterations (BENCHMARKS.md, "Cheaper chains").
+const CHAIN_BORDER_NEIGHBOURS: usize = 4;
 
 impl<M: Metric> Worker<'_, M> {
     /// At scale, a route above `SEED_SHARE_AT_SCALE` of the target, uniformly, or the longest
@@ -95,7 +116,12 @@ impl<M: Metric> Worker<'_, M> {
         let k = self.agents;
         let n = self.plan.route_of.len() - k;
         let mut in_long = false;
-        let seed = if rng.random_bool(0.5) {
+        let long_share = if self.far_scan {
+            LONG_SEED
+        } else {
+            LONG_SEED_AT_SCALE
+        };
+        let seed = if rng.random_bool(long_share) {
             let route = &self.plan.tours[self.pick_long_route(rng)];
             if route.is_empty() {
                 (k + rng.random_range(0..n)) as u32
@@ -106,15 +132,8 @@ impl<M: Metric> Worker<'_, M> {
         } else {
             (k + rng.random_range(0..n)) as u32
         };
-        let mean_len = (n as f64
-            / self
-                .plan
-                .tours
-                .iter()
-                .filter(|t| !t.is_empty())
-                .count()
-                .max(1) as f64)
-            .max(1.0);
+        let working = k - self.empty.len();
+        let mean_len = (n as f64 / working.max(1) as f64).max(1.0);
         let scale = string_scale(mean_len);
         let l_max = (scale * MAX_STRING as f64).min(mean_len);
         let max_strings = (4.0 * scale * AVERAGE_REMOVED / (1.0 + l_max) - 1.0).max(1.0);
@@ -161,7 +180,7 @@ impl<M: Metric> Worker<'_, M> {
     }
 
     /// The downhill chain (`CHAIN_SHARE`): from the seed's route, a string at its border with
-    /// the lightest lighter route that borders it (a task of it among a task's nearest), then
+    /// the lightest lighter route that borders it (`CHAIN_BORDER_NEIGHBOURS`), then
     /// the same from that route, for at most `CHAIN_ROUTES` strings or until a route below
     /// `CHAIN_FLOOR` of the target is reached; that last route gives up nothing.
     fn chain_ruin(&mut self, rng: &mut ChaCha8Rng, seed: u32, l_max: f64) {
@@ -174,7 +193,8 @@ impl<M: Metric> Worker<'_, M> {
             let mut next: Option<(f64, u32, usize)> = None;
             let mut borders = 0;
             for &t in &self.plan.tours[r] {
-                for &u in self.cands.tasks(t as usize) {
+                let near = self.cands.tasks(t as usize);
+                for &u in &near[..near.len().min(CHAIN_BORDER_NEIGHBOURS)] {
                     let g = self.plan.route_of[u as usize];
                     if g == u32::MAX || chain.contains(&(g as usize)) {
                         continue;
