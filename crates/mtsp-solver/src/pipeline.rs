@@ -6,6 +6,7 @@ use std::time::Instant;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
+use rayon::ThreadPoolBuilder;
 
 use crate::bound;
 use crate::construct::balance::{self, Balancer, WIDE_DEPOTS};
@@ -18,7 +19,7 @@ use crate::model::solution::{Changes, Costs, Route, Solution};
 use crate::options::{Algorithm, Options};
 use crate::plan::objective::RouteCosts;
 use crate::plan::Plan;
-use crate::progress::control::RunControl;
+use crate::progress::control::{RunControl, SharedBound};
 use crate::progress::{Phase, Silent, StopReason};
 use crate::search;
 use crate::search::fast::{Fast, FAR_SCAN_TASKS};
@@ -44,10 +45,13 @@ const TWO_STARTS_MAX_TASKS: usize = 10_000;
 /// The fewest tasks per agent for which the certificate tries the penalties (`penalize`).
 const PENALTIES_MIN_TASKS_PER_AGENT: usize = 10;
 
-/// What the penalties cost a task (1.4 s at 100,000 tasks on two cores, so with a margin), and
-/// the share of a time limit they may take.
-const PENALTIES_SECONDS_PER_TASK: f64 = 16e-6;
-const PENALTIES_SHARE: f64 = 0.05;
+/// What the penalties cost a task on the one thread they have beside a time-limited search
+/// (`beside`), and the share of the limit they may take there: at 100,000 tasks they took 5 s
+/// (uniform) to 12 s (clustered, where the regions get penalties too) of a 60 s run's thread, so
+/// a limit of 48 s or more gets them. A quarter of the limit on one thread of two is an eighth
+/// of the search's processor time, the price of the stronger certificate.
+const PENALTIES_SECONDS_PER_TASK: f64 = 120e-6;
+const PENALTIES_SHARE: f64 = 0.25;
 
 /// The share of a time limit the `fast` passes may use before the improvement phase takes
 /// over (small problems converge long before it).
@@ -105,21 +109,38 @@ pub(crate) fn run(
     };
     let triangle = !matches!(space, Space::Abstract);
     let certificate = bound::certificate(m, spatial, &cands, k, n, triangle);
-    let mut lower_bound = certificate.value;
-    if penalize(options, k, n) {
-        let per_chord = match &space {
-            Space::Plane => Some(1.0),
-            // Great-circle length is at least the chord's on the unit sphere, times the radius.
-            Space::Sphere(_) => Some(crate::metric::EARTH_RADIUS_M),
-            Space::Paths | Space::Abstract => None,
-        };
-        if let (Some(per_chord), bound::Points::Spatial(p)) = (per_chord, spatial) {
-            let regions = &certificate.regions;
-            lower_bound = lower_bound.max(bound::penalized(m, p, per_chord, k, n, regions));
+    let lower_bound = SharedBound::new(Some(certificate.value));
+    watch.share_lower_bound(&lower_bound);
+    let per_chord = match &space {
+        Space::Plane => Some(1.0),
+        // Great-circle length is at least the chord's on the unit sphere, times the radius.
+        Space::Sphere(_) => Some(crate::metric::EARTH_RADIUS_M),
+        Space::Paths | Space::Abstract => None,
+    };
+    let (stop, deadline) = (watch.stop_signal(), watch.deadline());
+    let halt = move || stop.is_stopped() || deadline.is_some_and(|d| Instant::now() >= d);
+    let (regions, rising, halt) = (&certificate.regions, &lower_bound, &halt);
+    let prove = match (penalize(options, k, n), per_chord, spatial) {
+        (true, Some(per_chord), bound::Points::Spatial(p)) => Some(move || {
+            if let Some(v) = bound::penalized(m, p, per_chord, k, n, regions, halt) {
+                rising.raise(v);
+            }
+        }),
+        _ => None,
+    };
+    // The penalties take seconds at 100,000 tasks (clustered 1000 × 100,000: 5 to 8 s on two
+    // cores, all before the first plan). A time-limited solve proves them beside the search
+    // (`beside`), so that neither the first plan nor the search waits: the reports' gaps fall
+    // when the bound comes, and the proof gives up at the deadline (the solution then keeps
+    // the certificate's bound). With an iteration budget they come first: the improvement
+    // phase stops at the bound, and such a run must repeat.
+    let prove = match (prove, options.time_limit) {
+        (Some(prove), None) => {
+            prove();
+            None
         }
-    }
-    let lower_bound = Some(lower_bound);
-    watch.set_lower_bound(lower_bound);
+        (prove, _) => prove,
+    };
     let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
     // A warm start replaces the construction: the caller's routes, with the tasks in none of
     // them inserted. Every later step only keeps better plans (and the polish only shortens
@@ -130,7 +151,7 @@ pub(crate) fn run(
         .map(|f| f.warm_routes());
     let warm_start = warm_plan.as_ref().map(|w| warm::build(m, &cands, w, k, n));
 
-    let (plan, passes, stopped) = match options.algorithm {
+    let (plan, passes, stopped) = beside(prove, || match options.algorithm {
         Algorithm::Paper => {
             let mut tours = match &warm_start {
                 Some((tours, _)) => tours.clone(),
@@ -224,7 +245,7 @@ pub(crate) fn run(
                     iterations,
                     threads,
                     seed: options.seed,
-                    lower_bound,
+                    lower_bound: lower_bound.clone(),
                     shared_depot: shared,
                 })
             };
@@ -249,7 +270,9 @@ pub(crate) fn run(
                 }
                 b => descend(m, &cands, k, plan, &mut rng, &mut watch, b),
             };
-            let at_bound = lower_bound.is_some_and(|lb| plan.loads.max() <= lb * (1.0 + 1e-9));
+            let at_bound = lower_bound
+                .get()
+                .is_some_and(|lb| plan.loads.max() <= lb * (1.0 + 1e-9));
             let cut_short = matches!(
                 stopped,
                 Some(StopReason::Cancelled | StopReason::TimeLimit | StopReason::PassLimit)
@@ -260,7 +283,7 @@ pub(crate) fn run(
                 let mut silent = Silent;
                 let left = deadline.map(|d| d.saturating_duration_since(Instant::now()));
                 let mut quiet = RunControl::new(left, options.max_passes, &mut silent, stop);
-                quiet.set_lower_bound(lower_bound);
+                quiet.share_lower_bound(&lower_bound);
                 let (tours, costs) = depots::build(m, &cands, &mut TourOpt::new(k + n), k, k + n);
                 let start = Plan::new(tours, costs, k + n);
                 let second_budget = budget(quiet.deadline(), second);
@@ -280,7 +303,7 @@ pub(crate) fn run(
             }
             (plan, passes, stopped)
         }
-    };
+    });
     let mut plan = plan;
     if let (Some(given), false) = (&warm_plan, matches!(stopped, Some(StopReason::Cancelled))) {
         // Keep each task with the agent the operation gave it unless moving it lowered the
@@ -295,7 +318,7 @@ pub(crate) fn run(
         let costs = optimize_all(m, &cands, &mut plan.tours, k + n, Depth::Quick);
         plan = Plan::new(plan.tours, costs, k + n);
     }
-    let mut solution = finish(m, plan, passes, stopped, watch, lower_bound);
+    let mut solution = finish(m, plan, passes, stopped, watch, lower_bound.get());
     if let Some(given) = warm_plan {
         let routes: Vec<Route> = given
             .iter()
@@ -316,6 +339,29 @@ pub(crate) fn run(
         solution.changes = Some(Changes::between(&given, &solution.routes, n));
     }
     solution
+}
+
+/// Runs `search`, with `prove` on a thread of its own beside it if given, and returns once both
+/// have ended: `prove` must end by itself by the time the search does (it halts at the
+/// deadline). Its own rayon pool of one thread keeps its work out of the global pool's queue,
+/// where it would hold up each epoch of the improvement phase's workers.
+fn beside<R>(prove: Option<impl FnOnce() + Send>, search: impl FnOnce() -> R) -> R {
+    std::thread::scope(|scope| {
+        let proof = prove.map(|prove| {
+            scope.spawn(
+                move || match ThreadPoolBuilder::new().num_threads(1).build() {
+                    Ok(pool) => pool.install(prove),
+                    Err(_) => prove(),
+                },
+            )
+        });
+        let found = search();
+        if let Some(proof) = proof {
+            // A panic there has already been reported; the bound then stays as it was.
+            let _ = proof.join();
+        }
+        found
+    })
 }
 
 /// Whether the certificate also tries Held and Karp's penalties (`bound::penalized`): where
@@ -454,7 +500,7 @@ fn race(
         .deadline
         .map(|d| d.saturating_duration_since(Instant::now()));
     let mut quiet = RunControl::new(left, max_passes, &mut silent, stop);
-    quiet.set_lower_bound(budget.lower_bound);
+    quiet.share_lower_bound(&budget.lower_bound);
     let (tours, costs) = giant::petals(m, cands, &mut TourOpt::new(nodes), points, k, nodes);
     let start = Plan::new(tours, costs, nodes);
     // The same allowance for the passes as the plain leg had.
@@ -586,7 +632,9 @@ mod tests {
             iterations: options.iterations,
             threads: options.threads.unwrap(),
             seed: options.seed,
-            lower_bound: Some(bound::certificate(&m, spatial, &cands, k, n, true).value),
+            lower_bound: SharedBound::new(Some(
+                bound::certificate(&m, spatial, &cands, k, n, true).value,
+            )),
             shared_depot: false,
         };
         let (mut plan, ..) = descend(&m, &cands, k, plan, &mut rng, &mut watch, Some(budget));
@@ -652,5 +700,49 @@ mod tests {
         let tours = |s: &Solution| s.routes.iter().map(|r| r.tasks.clone()).collect::<Vec<_>>();
         assert_eq!(tours(&a), tours(&b));
         assert_eq!(a.stop_reason, StopReason::Iterations);
+    }
+
+    #[test]
+    fn a_time_limited_solve_proves_the_penalized_bound_beside_its_search() {
+        // 100 tasks an agent: the certificate tries the penalties (`penalize`), first with an
+        // iteration budget and beside the search with a time limit, to the same value.
+        let problem = lopsided();
+        let first = Options {
+            iterations: Some(500),
+            ..Options::default()
+        };
+        let (k, n) = (problem.agents().len(), problem.tasks().len());
+        assert!(penalize(&first, k, n));
+        let points = problem.points();
+        let m = Euclid::new(points.clone());
+        let cands = Candidates::planar(&points, k, first.neighbors, TASK_NEIGHBOURS);
+        let plane: Vec<[f64; 3]> = points.iter().map(|p| [p[0], p[1], 0.0]).collect();
+        let spatial = bound::Points::Spatial(&plane);
+        let certificate = bound::certificate(&m, spatial, &cands, k, n, true);
+        let penalized =
+            bound::penalized(&m, &plane, 1.0, k, n, &certificate.regions, &|| false).unwrap();
+        assert!(
+            penalized > certificate.value,
+            "{penalized} vs {}",
+            certificate.value
+        );
+        let a = crate::solve(&problem, &first, &mut Silent, &StopSignal::new());
+        assert_eq!(a.lower_bound, Some(penalized));
+        let beside = Options {
+            time_limit: Some(std::time::Duration::from_millis(1500)),
+            ..Options::default()
+        };
+        assert!(penalize(&beside, k, n));
+        let b = crate::solve(&problem, &beside, &mut Silent, &StopSignal::new());
+        assert!(crate::check(&problem, &b).is_empty());
+        assert_eq!(b.lower_bound, Some(penalized));
+        // The last report is measured against it too.
+        let last = b.convergence.last().unwrap();
+        let gap = (b.max_cost - penalized) / penalized;
+        assert!(
+            (last.gap.unwrap() - gap).abs() < 1e-9,
+            "{:?} vs {gap}",
+            last.gap
+        );
     }
 }

@@ -56,22 +56,24 @@ const DECAY: f64 = 0.92;
 
 /// The bound on the makespan from the penalties (the module's doc), for `k` agents and `n`
 /// tasks at `points` (depots first; the metric's order is straight-line order), where no two
-/// nodes are nearer by `m` than `per_chord` times their straight-line distance.
+/// nodes are nearer by `m` than `per_chord` times their straight-line distance; none if `halt`
+/// says so between two steps.
 pub(super) fn bound(
     m: &impl Metric,
     points: &[[f64; 3]],
     per_chord: f64,
     k: usize,
     n: usize,
-) -> f64 {
+    halt: &(impl Fn() -> bool + Sync),
+) -> Option<f64> {
     if n < 2 || k == 0 {
-        return 0.0;
+        return Some(0.0);
     }
     let graph = Graph::new(m, points, k, n);
     let root = graph.root.as_deref();
     let mut look = Penalized::new(&points[k..], root, per_chord);
-    let pen = graph.penalties(m, points, &mut look);
-    penalized_forest(m, points, k, n, &mut look, &pen)
+    let pen = graph.penalties(m, points, &mut look, halt)?;
+    Some(penalized_forest(m, points, k, n, &mut look, &pen))
 }
 
 /// The forest formula of the module's doc for the penalties `pen` (one per task), exactly, with
@@ -113,16 +115,18 @@ fn penalized_forest(
 /// evaluated exactly as the forest's is. Dense regions with few depots around them are where
 /// the region bound binds, and there, as for the forest, a tree gives some tasks one edge and
 /// others five (the clustered 1000 × 100,000 problem's best region: 9% higher, BENCHMARKS.md).
+/// None if `halt` says so between two steps.
 pub(super) fn region(
     m: &impl Metric,
     points: &[[f64; 3]],
     per_chord: f64,
     k: usize,
     members: &[u32],
-) -> f64 {
+    halt: &(impl Fn() -> bool + Sync),
+) -> Option<f64> {
     let size = members.len();
     if size < 2 || k == 0 {
-        return 0.0;
+        return Some(0.0);
     }
     let region = Region::new(m, points, k, members);
     let mut edges = near_edges(&region.sub, &|a, b| region.dist(a, b));
@@ -145,6 +149,9 @@ pub(super) fn region(
     let mut pen = vec![0.0; size];
     let mut step = 0.0;
     for s in 0..STEPS {
+        if halt() {
+            return None;
+        }
         let tree = graph.kruskal(&pen);
         look.set(&pen);
         let homes = region.ways(&look);
@@ -178,7 +185,7 @@ pub(super) fn region(
         }
         step *= DECAY;
     }
-    penalized_region(&region, per_chord, &best.1)
+    Some(penalized_region(&region, per_chord, &best.1))
 }
 
 /// A region's tasks as points of their own (numbered from 0 in `members`' order), for its
@@ -328,13 +335,22 @@ impl Graph {
     }
 
     /// The penalties of the best of the subgradient steps, by the sparse estimate; `look`
-    /// finds each agent's exact penalized way home.
-    fn penalties(&self, m: &impl Metric, points: &[[f64; 3]], look: &mut Penalized) -> Vec<f64> {
+    /// finds each agent's exact penalized way home. None if `halt` says so between two steps.
+    fn penalties(
+        &self,
+        m: &impl Metric,
+        points: &[[f64; 3]],
+        look: &mut Penalized,
+        halt: &impl Fn() -> bool,
+    ) -> Option<Vec<f64>> {
         let (k, n) = (self.k, self.n);
         let mut pen = vec![0.0; n];
         let mut best = (f64::NEG_INFINITY, pen.clone());
         let mut step = 0.0;
         for s in 0..STEPS {
+            if halt() {
+                return None;
+            }
             let edges = self.kruskal(&pen);
             let tree: f64 = edges.iter().map(|e| e.0).sum();
             let mut degree = degrees(&edges, n);
@@ -369,7 +385,7 @@ impl Graph {
             }
             step *= DECAY;
         }
-        best.1
+        Some(best.1)
     }
 
     /// The penalized minimum spanning forest of the sparse graph (with the root, node `n`, if
@@ -567,7 +583,7 @@ mod tests {
                 let g = Geographic::new(&pts);
                 let spatial = g.unit_vectors();
                 (
-                    bound(&g, &spatial, EARTH_RADIUS_M, k, n),
+                    bound(&g, &spatial, EARTH_RADIUS_M, k, n, &|| false).unwrap(),
                     random(&g, &spatial, EARTH_RADIUS_M, (k, n), &unit),
                     brute_force_makespan(&g, k, n),
                     bound_on(&g, Some(&spatial), k, n, true),
@@ -576,7 +592,7 @@ mod tests {
                 let m = Euclid::new(pts.clone());
                 let spatial = plane(&pts);
                 (
-                    bound(&m, &spatial, 1.0, k, n),
+                    bound(&m, &spatial, 1.0, k, n, &|| false).unwrap(),
                     random(&m, &spatial, 1.0, (k, n), &unit),
                     brute_force_makespan(&m, k, n),
                     bound_on(&m, Some(&spatial), k, n, true),
@@ -607,7 +623,7 @@ mod tests {
             .collect();
         let m = Euclid::new(pts.clone());
         let spatial = plane(&pts);
-        let penalized = bound(&m, &spatial, 1.0, k, n);
+        let penalized = bound(&m, &spatial, 1.0, k, n, &|| false).unwrap();
         let forest = bound_on(&m, Some(&spatial), k, n, true);
         assert!(
             penalized > 1.05 * forest,
@@ -615,6 +631,11 @@ mod tests {
         );
         let plan = nearest_depot_makespan(&m, &pts, k, n);
         assert!(penalized <= plan, "bound {penalized}, a plan {plan}");
+        // Told to halt, the steps prove nothing rather than a bound from fewer steps than asked.
+        assert_eq!(bound(&m, &spatial, 1.0, k, n, &|| true), None);
+        let all: Vec<u32> = (0..n as u32).collect();
+        assert_eq!(region(&m, &spatial, 1.0, k, &all, &|| true), None);
+        assert!(region(&m, &spatial, 1.0, k, &all, &|| false).is_some());
     }
 
     #[test]
@@ -659,7 +680,7 @@ mod tests {
                 let spatial = g.unit_vectors();
                 let pen: Vec<f64> = unit.iter().map(|u| u * g.dist(k, k + 1)).collect();
                 (
-                    region(&g, &spatial, EARTH_RADIUS_M, k, &members),
+                    region(&g, &spatial, EARTH_RADIUS_M, k, &members, &|| false).unwrap(),
                     plain_region(&g, &spatial, k, &members),
                     penalized_region(
                         &Region::new(&g, &spatial, k, &members),
@@ -673,7 +694,7 @@ mod tests {
                 let spatial = plane(&pts);
                 let pen: Vec<f64> = unit.iter().map(|u| u * m.dist(k, k + 1)).collect();
                 (
-                    region(&m, &spatial, 1.0, k, &members),
+                    region(&m, &spatial, 1.0, k, &members, &|| false).unwrap(),
                     plain_region(&m, &spatial, k, &members),
                     penalized_region(&Region::new(&m, &spatial, k, &members), 1.0, &pen),
                     brute_force_makespan(&m, k, n),
@@ -711,7 +732,7 @@ mod tests {
         let plain = plain_region(&m, &spatial, k, ball);
         assert!(plain <= certificate.value * (1.0 + 1e-12));
         // Above every bound without penalties (here the forest's, 1% above the ball's).
-        let penalized = region(&m, &spatial, 1.0, k, ball);
+        let penalized = region(&m, &spatial, 1.0, k, ball, &|| false).unwrap();
         assert!(
             penalized > 1.05 * certificate.value,
             "penalized {penalized}, plain {plain}, the bounds without penalties {}",

@@ -124,9 +124,6 @@ pub(crate) struct Certificate {
 
 /// The best proved bound on the makespan of any plan: the spanning-forest bound over the agents
 /// that can work, and with `triangle` (the metric obeys the triangle inequality) the round-trip
-/// bound and, from coordinates, the region bound too.
-/// The best proved bound on the makespan of any plan: the spanning-forest bound over the agents
-/// that can work, and with `triangle` (the metric obeys the triangle inequality) the round-trip
 /// bound and, from coordinates, the region bound too; with the regions that gave the highest
 /// region bounds.
 pub(crate) fn certificate(
@@ -185,7 +182,8 @@ pub(crate) fn certificate(
 
 /// The spanning-forest bound and the region bound of each of `regions` with Held and Karp's
 /// penalties (`held_karp`), for symmetric metrics on `points` (depots first) where no two nodes
-/// are nearer than `per_chord` times their straight-line distance.
+/// are nearer than `per_chord` times their straight-line distance: the highest of those that
+/// finished before `halt` said to stop, if any did.
 pub(crate) fn penalized(
     m: &impl Metric,
     points: &[[f64; 3]],
@@ -193,17 +191,18 @@ pub(crate) fn penalized(
     k: usize,
     n: usize,
     regions: &[Vec<u32>],
-) -> f64 {
+    halt: &(impl Fn() -> bool + Sync),
+) -> Option<f64> {
     let (forest, region) = rayon::join(
-        || held_karp::bound(m, points, per_chord, k, n),
+        || held_karp::bound(m, points, per_chord, k, n, halt),
         || {
             regions
                 .par_iter()
-                .map(|r| held_karp::region(m, points, per_chord, k, r))
-                .reduce(|| 0.0, f64::max)
+                .filter_map(|r| held_karp::region(m, points, per_chord, k, r, halt))
+                .reduce_with(f64::max)
         },
     );
-    forest.max(region)
+    forest.into_iter().chain(region).reduce(f64::max)
 }
 
 /// The spanning-forest bound with the agents' ends (see the module's doc): the least T that the

@@ -24,7 +24,7 @@ use crate::metric::neighbors::Candidates;
 use crate::metric::Metric;
 use crate::plan::objective::{Objective, RouteCosts};
 use crate::plan::Plan;
-use crate::progress::control::RunControl;
+use crate::progress::control::{RunControl, SharedBound};
 use crate::progress::{Phase, StopReason, StopSignal};
 use crate::search::fast::{keeps_floor, route_floor, FAR_SCAN_TASKS};
 use crate::tour::all::{optimize_routes, Depth};
@@ -95,8 +95,8 @@ pub struct Budget<'a> {
     pub iterations: Option<u64>,
     pub threads: usize,
     pub seed: u64,
-    /// A proved bound on the makespan, if the metric gives one.
-    pub lower_bound: Option<f64>,
+    /// A proved bound on the makespan, if the metric gives one (it may rise during the phase).
+    pub lower_bound: SharedBound,
     /// Whether every agent is at one depot (`giant::shared_depot`), so re-cutting the chained
     /// routes is a move.
     pub shared_depot: bool,
@@ -403,7 +403,7 @@ pub struct Anneal<'a, M: Metric> {
     nodes: usize,
     stop: &'a StopSignal,
     deadline: Option<Instant>,
-    lower_bound: Option<f64>,
+    lower_bound: SharedBound,
     shared: bool,
     opt: TourOpt,
     /// The polish's exact solves of short routes (`tour::memo`).
@@ -494,7 +494,7 @@ impl<'a, M: Metric> Anneal<'a, M> {
             nodes,
             stop: budget.stop,
             deadline: budget.deadline,
-            lower_bound: budget.lower_bound,
+            lower_bound: budget.lower_bound.clone(),
             shared: budget.shared_depot,
             opt: TourOpt::new(nodes),
             exact: ExactMemo::new(m),
@@ -698,6 +698,7 @@ impl<'a, M: Metric> Anneal<'a, M> {
         }
         let at_bound = self
             .lower_bound
+            .get()
             .is_some_and(|lb| objective.max <= lb * (1.0 + 1e-9));
         if at_bound && epoch - self.last_gain >= STALL_EPOCHS_AT_BOUND {
             return Some(StopReason::LowerBound);
@@ -940,7 +941,7 @@ mod tests {
             iterations: Some(iterations),
             threads: 2,
             seed,
-            lower_bound: None,
+            lower_bound: SharedBound::new(None),
             shared_depot: false,
         }
     }

@@ -1,6 +1,8 @@
 //! One place that decides when a solve stops and when it reports: the clock, the stop signal,
 //! the pass limit and the observer's answer.
 
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use crate::model::solution::Route;
@@ -13,6 +15,38 @@ const REPORT_EVERY: Duration = Duration::from_millis(100);
 /// Most points the convergence curve keeps; past that, every other point is dropped.
 const CURVE_MAX: usize = 4096;
 
+/// The proved bound on the makespan as the solve knows it, shared by every clone: set before
+/// the search, it may rise while the search runs (a time-limited solve proves its penalized
+/// bound beside the search, `pipeline::run`), and the reports, the improvement phase's stop at
+/// the bound and the solution read it when they need it. It only rises: each value is proved.
+#[derive(Clone)]
+pub(crate) struct SharedBound(Arc<AtomicU64>);
+
+impl SharedBound {
+    /// A bound of `bound`, or none yet (held as NaN).
+    pub(crate) fn new(bound: Option<f64>) -> SharedBound {
+        let bits = bound.unwrap_or(f64::NAN).to_bits();
+        SharedBound(Arc::new(AtomicU64::new(bits)))
+    }
+
+    pub(crate) fn get(&self) -> Option<f64> {
+        let v = f64::from_bits(self.0.load(Ordering::Relaxed));
+        (!v.is_nan()).then_some(v)
+    }
+
+    /// Raises the bound to `proved` if that is higher.
+    pub(crate) fn raise(&self, proved: f64) {
+        let higher = |bits: u64| {
+            let now = f64::from_bits(bits);
+            (now.is_nan() || proved > now).then_some(proved.to_bits())
+        };
+        // An `Err` only says the bound was already at least as high.
+        let _ = self
+            .0
+            .fetch_update(Ordering::Relaxed, Ordering::Relaxed, higher);
+    }
+}
+
 pub struct RunControl<'a> {
     start: Instant,
     deadline: Option<Instant>,
@@ -24,7 +58,7 @@ pub struct RunControl<'a> {
     stopped: Option<StopReason>,
     /// The proved bound on the makespan, once the pipeline has it: every report's gap is
     /// measured against it.
-    lower_bound: Option<f64>,
+    lower_bound: SharedBound,
     pub moves: u64,
 }
 
@@ -45,7 +79,7 @@ impl<'a> RunControl<'a> {
             last_report: start,
             curve: Vec::new(),
             stopped: None,
-            lower_bound: None,
+            lower_bound: SharedBound::new(None),
             moves: 0,
         }
     }
@@ -56,7 +90,12 @@ impl<'a> RunControl<'a> {
 
     /// Sets the bound every later report measures its gap against.
     pub fn set_lower_bound(&mut self, bound: Option<f64>) {
-        self.lower_bound = bound;
+        self.lower_bound = SharedBound::new(bound);
+    }
+
+    /// Measures every later report's gap against `bound` as it stands at the time.
+    pub(crate) fn share_lower_bound(&mut self, bound: &SharedBound) {
+        self.lower_bound = bound.clone();
     }
 
     pub fn stop_signal(&self) -> &'a StopSignal {
@@ -169,7 +208,7 @@ impl<'a> RunControl<'a> {
             total_cost: loads.total(),
             moves_accepted: self.moves,
             elapsed: self.elapsed(),
-            gap: gap(loads.max(), self.lower_bound),
+            gap: gap(loads.max(), self.lower_bound.get()),
         }
     }
 
@@ -237,6 +276,28 @@ mod tests {
         );
         assert_eq!(gap(8.0, None), None);
         assert_eq!(gap(8.0, Some(0.0)), None);
+    }
+
+    #[test]
+    fn a_shared_bound_only_rises_and_every_clone_and_report_sees_it() {
+        let none = SharedBound::new(None);
+        assert_eq!(none.get(), None);
+        none.raise(2.5);
+        assert_eq!(none.get(), Some(2.5));
+        let bound = SharedBound::new(Some(3.0));
+        let seen = bound.clone();
+        bound.raise(2.0);
+        assert_eq!(seen.get(), Some(3.0));
+        std::thread::scope(|s| {
+            s.spawn(|| bound.raise(4.25));
+        });
+        assert_eq!(seen.get(), Some(4.25));
+        let (mut silent, stop) = (crate::progress::Silent, StopSignal::new());
+        let mut watch = RunControl::new(None, None, &mut silent, &stop);
+        watch.share_lower_bound(&seen);
+        bound.raise(5.0);
+        let p = watch.progress(Phase::Improve, 0, &RouteCosts::new(vec![6.0, 1.0]));
+        assert!((p.gap.unwrap() - 0.2).abs() < 1e-12, "{:?}", p.gap);
     }
 
     /// What the observer heard, in order.
