@@ -118,6 +118,8 @@ pub(super) struct Worker<'a, M: Metric> {
     /// Nodes next to which tours changed, where re-optimisation starts looking.
     dirty: Vec<u32>,
     targets: Vec<u32>,
+    /// Positions recreate prices in one route (`Worker::cheapest`).
+    beside: Vec<usize>,
     /// Routes with no task, which candidate lists alone might never offer a task again.
     empty: std::collections::BTreeSet<u32>,
     rng: ChaCha8Rng,
@@ -169,6 +171,7 @@ impl<'a, M: Metric> Worker<'a, M> {
             removed: Vec::new(),
             dirty: Vec::new(),
             targets: Vec::new(),
+            beside: Vec::new(),
             empty: Default::default(),
             rng: ChaCha8Rng::seed_from_u64(seed),
             far_scan,

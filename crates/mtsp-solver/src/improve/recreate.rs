@@ -113,37 +113,52 @@ impl<M: Metric> Worker<'_, M> {
     }
 
     /// The cheapest non-blinked position for `t` in tour `g`.
-    fn cheapest(&self, rng: &mut ChaCha8Rng, g: usize, t: usize) -> Option<(usize, f64)> {
+    fn cheapest(&mut self, rng: &mut ChaCha8Rng, g: usize, t: usize) -> Option<(usize, f64)> {
         let len = self.plan.tours[g].len();
         // Positions left before the next blink: drawing the gap once (it is geometric) costs
         // one random number per blink instead of one per position.
         let mut gap = blink_gap(rng);
+        // Beside each of the task's nearest tasks on a long route. At scale each position is
+        // priced once: those neighbours mostly ride the route next to one another, so the
+        // listed order names many positions twice, and recreate was a third of the
+        // improvement phase (BENCHMARKS.md, "Sampled borders, and each position priced
+        // once"). Smaller problems keep the listed order, and their plans.
+        let mut beside = std::mem::take(&mut self.beside);
+        beside.clear();
+        if len > FULL_SCAN_MAX {
+            for &u in self.cands.tasks(t) {
+                if self.plan.route_of[u as usize] as usize == g {
+                    let p = self.plan.pos[u as usize] as usize;
+                    beside.extend([p, p + 1]);
+                }
+            }
+            if !self.far_scan {
+                beside.sort_unstable();
+                beside.dedup();
+            }
+        }
+        let this = &*self;
         let mut price = |q: usize| {
             if gap == 0 {
                 gap = blink_gap(rng);
                 return None;
             }
             gap -= 1;
-            Some(self.insertion_delta(g, q, t))
+            Some(this.insertion_delta(g, q, t))
         };
-        if len <= FULL_SCAN_MAX {
-            return lowest(0..=len, &mut price);
-        }
-        let on_route = |u: &&u32| self.plan.route_of[**u as usize] as usize == g;
-        let near = self.cands.tasks(t);
-        if near.iter().any(|u| on_route(&u)) {
-            let beside = near.iter().filter(on_route).flat_map(|&u| {
-                let p = self.plan.pos[u as usize] as usize;
-                [p, p + 1]
-            });
-            lowest(beside, &mut price)
+        let found = if len <= FULL_SCAN_MAX {
+            lowest(0..=len, &mut price)
+        } else if !beside.is_empty() {
+            lowest(beside.iter().copied(), &mut price)
         } else if self.far_scan {
             strided(len, &mut price)
         } else {
             // At scale: only next to the depot, as the passes do, rather than O(route) prices
             // per insertion.
             lowest([0, len], &mut price)
-        }
+        };
+        self.beside = beside;
+        found
     }
 }
 

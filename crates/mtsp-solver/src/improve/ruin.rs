@@ -85,6 +85,15 @@ const CHAIN_FLOOR: f64 = 0.9;
 /// a timed run does more iterations (BENCHMARKS.md, "Cheaper chains").
 const CHAIN_BORDER_NEIGHBOURS: usize = 4;
 
+/// Each step of a chain looks for borders from at most this many of its route's tasks, spread
+/// evenly along the route from a random one: with every task scanned the chains were a fifth of
+/// the improvement phase on the clustered 1000 × 100,000 problem (about 100 tasks a route). A
+/// border two neighbouring routes share runs along a stretch of each, which a sample this dense
+/// still meets. There, at 400,000 iterations on one thread, the plans are one distribution with
+/// and without it (seeds 1 to 8, median 25.142 → 25.079 with the pricing change of `recreate`),
+/// and the phase runs its iterations about a fifth faster (BENCHMARKS.md, "Sampled borders, and each position priced once").
+const CHAIN_BORDER_SAMPLE: usize = 32;
+
 impl<M: Metric> Worker<'_, M> {
     /// At scale, a route above `SEED_SHARE_AT_SCALE` of the target, uniformly, or the longest
     /// when no other is: with many routes near the makespan (1000 agents) the longest alone
@@ -192,7 +201,17 @@ impl<M: Metric> Worker<'_, M> {
             // it, the next route), and how many border tasks were seen for that route.
             let mut next: Option<(f64, u32, usize)> = None;
             let mut borders = 0;
-            for &t in &self.plan.tours[r] {
+            let tour = &self.plan.tours[r];
+            // `CHAIN_BORDER_SAMPLE` tasks spread evenly over the route from a random one (no two
+            // more than `len / CHAIN_BORDER_SAMPLE` + 1 apart), or all of them.
+            let (offset, count) = if tour.len() > CHAIN_BORDER_SAMPLE {
+                (rng.random_range(0..tour.len()), CHAIN_BORDER_SAMPLE)
+            } else {
+                (0, tour.len())
+            };
+            let stride = |i: usize| i * tour.len() / count;
+            for i in 0..count {
+                let t = tour[(offset + stride(i)) % tour.len()];
                 let near = self.cands.tasks(t as usize);
                 for &u in &near[..near.len().min(CHAIN_BORDER_NEIGHBOURS)] {
                     let g = self.plan.route_of[u as usize];
@@ -453,6 +472,53 @@ mod tests {
             assert_eq!(chained(0, target, seed), vec![0, 1]);
             // The lightest route borders only heavier ones: it has nowhere to go downhill.
             assert_eq!(chained(4, 1.0, seed), Vec::<usize>::new());
+        }
+    }
+
+    #[test]
+    fn a_chain_from_long_routes_finds_each_border_from_a_sample_of_its_tasks() {
+        // Six blocks of 10 × 10 tasks one apart side by side, each a route toured column by
+        // column, so a route's border with the block on its right is its last ten tasks; the
+        // depots' heights make each route lighter than the one on its left, as above.
+        let k = 6;
+        let heights = [20.0, 15.0, 10.0, 5.0, 1.0, 30.0];
+        let starts = [0.0, 10.0, 20.0, 30.0, 40.0, -10.0];
+        let mut pts: Vec<[f64; 2]> = (0..k)
+            .map(|g| [starts[g] + 4.5, 9.0 + heights[g]])
+            .collect();
+        let mut tours = vec![Vec::new(); k];
+        for g in 0..k {
+            for x in 0..10 {
+                for y in 0..10 {
+                    let y = if x % 2 == 0 { y } else { 9 - y };
+                    tours[g].push(pts.len() as u32);
+                    pts.push([starts[g] + x as f64, y as f64]);
+                }
+            }
+            assert!(tours[g].len() > CHAIN_BORDER_SAMPLE);
+        }
+        let m = Euclid::new(pts.clone());
+        let cands = Candidates::planar(&pts, k, 2, CHAIN_BORDER_NEIGHBOURS);
+        let plan = Plan::measured(&m, tours.clone(), pts.len());
+        let costs = plan.loads.costs().to_vec();
+        assert!(
+            (0..4).all(|g| costs[g] > costs[g + 1]) && costs[5] > costs[0],
+            "{costs:?}"
+        );
+        for seed in 0..20 {
+            let mut w = Worker::new(&m, &cands, k, &plan, seed, false);
+            w.target = 1.0;
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            w.chain_ruin(&mut rng, tours[0][35], 10.0);
+            let routes: Vec<usize> = w.saved.iter().map(|s| s.0).collect();
+            assert_eq!(routes, vec![0, 1, 2, 3], "seed {seed}");
+            for &g in &routes {
+                assert!(
+                    tours[g][90..].iter().any(|t| w.removed.contains(t)),
+                    "route {g}: {:?}",
+                    w.removed
+                );
+            }
         }
     }
 }
