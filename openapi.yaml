@@ -1305,10 +1305,12 @@ components:
         gap:
           type: number
           description: >-
-            (max_cost − lower_bound) / lower_bound against the solve's proved lower bound (see
-            the solution's `lower_bound`): the makespan of this plan is at most this fraction
-            above the optimum. The bound is computed before construction, so every report with
-            costs carries it; absent in `distances` reports and when the bound is 0.
+            (max_cost − lower_bound) / lower_bound against the best lower bound the solve has
+            proved so far (see the solution's `lower_bound`): the makespan of this plan is at
+            most this fraction above the optimum. A bound is computed before construction, so
+            every report with costs carries one; with a time limit, the stronger penalized bound
+            (long routes) is proved beside the search and the gap falls when it arrives. Absent
+            in `distances` reports and when the bound is 0.
           example: 0.183
     Job:
       type: object
